@@ -1,0 +1,192 @@
+//! JKR cohesion: force law, contact radius, and the three contact lifecycles (contact-model.md §2).
+//!
+//! With γ the surface energy per surface (EDEM / LAMMPS convention; work of adhesion w = 2γ):
+//! - F(a) = 4E*a³/(3R*) − 4√(πγE*) a^{3/2}
+//! - δ(a) = a²/R* − √(4πγa/E*)
+//! - length scale L = (R*γ²/E*²)^{1/3}
+//!
+//! The contact radius a(δ) is the largest real root of a⁴ − 2R*δa² − (4πγR*²/E*)a + R*²δ² = 0, taken in
+//! closed form (LAMMPS `gran_normal_jkr_contact_radius`) and polished by one Newton step on
+//! f(a) = a²/R* − 2√(πγa/E*) − δ.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// When a JKR contact exists (contact-model.md §2.5, "Decision").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum JkrLifecycle {
+    /// EDEM "Hertz-Mindlin with JKR" V1: no hysteresis, attraction also before contact, down to the
+    /// overlap δ_c = −2.5449 L (zero force below).
+    #[default]
+    EdemV1,
+    /// LAMMPS `jkr`: forms at δ > 0, breaks at the force minimum δ = −(3π²/16)^{1/3} L = −1.2277 L.
+    Lammps,
+    /// Displacement-controlled JKR (EDEM V2 default here): forms at δ > 0, breaks where dδ/da = 0,
+    /// δ = −(3/4)(4π²)^{1/3} L = −2.5538 L.
+    Displacement,
+}
+
+impl JkrLifecycle {
+    /// True when the contact remembers whether it has touched (hysteresis).
+    pub fn is_hysteretic(self) -> bool {
+        !matches!(self, JkrLifecycle::EdemV1)
+    }
+
+    /// The overlap (negative) at which the contact is lost, in units of L.
+    pub fn break_overlap_over_l(self) -> f64 {
+        match self {
+            JkrLifecycle::EdemV1 => EDEM_CUTOFF_OVER_L,
+            JkrLifecycle::Lammps => -PULLOFF_OVERLAP_OVER_L,
+            JkrLifecycle::Displacement => -DISPLACEMENT_LIMIT_OVER_L,
+        }
+    }
+}
+
+/// (3π²/16)^{1/3}: |δ|/L at the force minimum.
+pub const PULLOFF_OVERLAP_OVER_L: f64 = 1.227_722_850_784_288_8;
+/// (3/4)(4π²)^{1/3}: |δ|/L at the displacement-controlled limit dδ/da = 0.
+pub const DISPLACEMENT_LIMIT_OVER_L: f64 = 2.553_766_441_107_566;
+/// δ_c / L of EDEM V1 (computed from a_c below and checked in tests).
+pub const EDEM_CUTOFF_OVER_L: f64 = -2.544_925_779_418_464_5;
+
+/// Length scale L = (R* γ² / E*²)^{1/3}.
+#[inline]
+pub fn length_scale(r_eff: f64, gamma: f64, e_star: f64) -> f64 {
+    (r_eff * gamma * gamma / (e_star * e_star)).cbrt()
+}
+
+/// EDEM V1 cut-off radius a_c = [(9πγR*²/(2E*))(3/4 − 1/√2)]^{1/3}.
+pub fn edem_cutoff_radius(r_eff: f64, gamma: f64, e_star: f64) -> f64 {
+    (9.0 * PI * gamma * r_eff * r_eff / (2.0 * e_star) * (0.75 - std::f64::consts::FRAC_1_SQRT_2)).cbrt()
+}
+
+/// δ(a) = a²/R* − √(4πγa/E*).
+#[inline]
+pub fn overlap_of_radius(a: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 {
+    a * a / r_eff - (4.0 * PI * gamma * a / e_star).sqrt()
+}
+
+/// F(a) = 4E*a³/(3R*) − 4√(πγE*) a^{3/2} (positive = repulsive).
+#[inline(always)]
+pub fn force(a: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 {
+    let a32 = a * a.sqrt();
+    repulsive_force(a, r_eff, e_star) - 4.0 * (PI * gamma * e_star).sqrt() * a32
+}
+
+/// The Hertz-like repulsive part 4E*a³/(3R*) (EDEM's friction load, contact-model.md §2.1).
+#[inline(always)]
+pub fn repulsive_force(a: f64, r_eff: f64, e_star: f64) -> f64 {
+    4.0 * e_star * a * a * a / (3.0 * r_eff)
+}
+
+/// Contact radius on the stable branch for overlap δ (closed form + one Newton polish).
+///
+/// Valid for δ ≥ −2.5538 L; below that no real root exists and the value returned is the radius at
+/// the limit.
+#[inline]
+pub fn contact_radius(overlap: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 {
+    let r2 = r_eff * r_eff;
+    let dr = overlap * r_eff;
+    let dr2 = dr * dr;
+    let t0 = gamma * gamma * r2 * r2 * e_star;
+    let t1 = 27.0 * PI * PI * t0;
+    let t2 = 8.0 * dr * dr2 * e_star * e_star * e_star;
+    let t3 = 4.0 * dr2 * e_star;
+    let s1 = (t0 * (t1 + 2.0 * t2)).max(0.0);
+    let t4 = (t1 + t2 + 3.0 * 3f64.sqrt() * PI * s1.sqrt()).cbrt();
+    let t5 = t3 / t4 + t4 / e_star;
+    let t6 = (2.0 * dr + t5).max(0.0).sqrt();
+    let s3 = (4.0 * dr - t5 + 6.0 * 6f64.sqrt() * gamma * PI * r2 / (e_star * t6)).max(0.0);
+    let mut a = (t6 + s3.sqrt()) / 6f64.sqrt();
+    // One Newton polish on f(a) = a²/R − 2√(πγa/E) − δ; f' = 2a/R − √(πγ/(E a)).
+    let c = PI * gamma / e_star;
+    let root = (c * a).sqrt();
+    let f = a * a / r_eff - 2.0 * root - overlap;
+    let fp = 2.0 * a / r_eff - root / a;
+    if fp > 1e-3 * a / r_eff {
+        let next = a - f / fp;
+        if next > 0.0 {
+            a = next;
+        }
+    }
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bisection reference root of δ(a) = δ on the stable branch.
+    fn reference_root(delta: f64, r: f64, g: f64, e: f64) -> f64 {
+        let a_min = (PI * g * r * r / (4.0 * e)).cbrt();
+        let (mut lo, mut hi) = (a_min, a_min.max((r * delta.abs()).sqrt()) * 4.0 + 10.0 * a_min);
+        for _ in 0..300 {
+            let mid = 0.5 * (lo + hi);
+            if overlap_of_radius(mid, r, g, e) < delta {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    #[test]
+    fn constants_match_their_definitions() {
+        assert!((PULLOFF_OVERLAP_OVER_L - (3.0 * PI * PI / 16.0).cbrt()).abs() < 1e-14);
+        assert!((DISPLACEMENT_LIMIT_OVER_L - 0.75 * (4.0 * PI * PI).cbrt()).abs() < 1e-14);
+        let (r, g, e) = (1.25e-3, 1.43, 1.4286e7);
+        let l = length_scale(r, g, e);
+        let dc = overlap_of_radius(edem_cutoff_radius(r, g, e), r, g, e);
+        assert!((dc / l - EDEM_CUTOFF_OVER_L).abs() < 1e-12, "{}", dc / l);
+    }
+
+    /// JKR check (e): a(δ) against the quartic, relative residual < 1e-12 over δ ∈ [−2.55 L, 10⁴ L].
+    #[test]
+    fn contact_radius_solves_the_quartic() {
+        for &(r, g, e) in &[(1.25e-3, 1.43, 1.4286e7), (0.7, 0.4, 3.0), (5e-3, 0.05, 5e9)] {
+            let l = length_scale(r, g, e);
+            let mut worst: f64 = 0.0;
+            let n = 4000;
+            for k in 0..=n {
+                // log-spaced on the positive side, linear on the negative side
+                let delta = if k < n / 4 {
+                    -2.55 * l * (1.0 - k as f64 / (n / 4) as f64)
+                } else {
+                    l * 10f64.powf(-6.0 + 10.0 * (k - n / 4) as f64 / (3 * n / 4) as f64)
+                };
+                let a = contact_radius(delta, r, g, e);
+                let quartic = a.powi(4) - 2.0 * r * delta * a * a - 4.0 * PI * g * r * r / e * a + r * r * delta * delta;
+                let scale = a.powi(4) + (2.0 * r * delta * a * a).abs() + 4.0 * PI * g * r * r / e * a + r * r * delta * delta;
+                worst = worst.max(quartic.abs() / scale);
+                let a_ref = reference_root(delta, r, g, e);
+                assert!((a / a_ref - 1.0).abs() < 1e-7, "δ/L = {} a = {a} ref {a_ref}", delta / l);
+            }
+            assert!(worst < 1e-12, "worst relative quartic residual {worst:e}");
+        }
+    }
+
+    #[test]
+    fn universal_points_of_the_curve() {
+        let (r, g, e) = (1.25e-3, 1.43, 1.4286e7);
+        let l = length_scale(r, g, e);
+        let pgr = PI * g * r;
+        // (a) F(δ = 0) = −(8/3) π γ R*
+        let f0 = force(contact_radius(0.0, r, g, e), r, g, e);
+        assert!((f0 / pgr + 8.0 / 3.0).abs() < 1e-9, "{}", f0 / pgr);
+        // (b) zero force at δ0 = a0²/(3R*), a0³ = 9πγR*²/E*; δ0 = 3.0937 L
+        let a0 = (9.0 * PI * g * r * r / e).cbrt();
+        let d0 = a0 * a0 / (3.0 * r);
+        assert!((d0 / l - 3.0937).abs() < 1e-4);
+        assert!(force(contact_radius(d0, r, g, e), r, g, e).abs() < 1e-9 * pgr);
+        // force minimum −3πγR* at −1.2277 L
+        let fm = force(contact_radius(-PULLOFF_OVERLAP_OVER_L * l, r, g, e), r, g, e);
+        assert!((fm / pgr + 3.0).abs() < 1e-6, "{}", fm / pgr);
+        // displacement limit: −(5/3) πγR*
+        let fd = force(contact_radius(-DISPLACEMENT_LIMIT_OVER_L * l * (1.0 - 1e-12), r, g, e), r, g, e);
+        assert!((fd / pgr + 5.0 / 3.0).abs() < 1e-3, "{}", fd / pgr);
+        // stable branch at EDEM δ_c: −1.832 πγR*
+        let fc = force(contact_radius(EDEM_CUTOFF_OVER_L * l, r, g, e), r, g, e);
+        assert!((fc / pgr + 1.832).abs() < 1e-3, "{}", fc / pgr);
+    }
+}

@@ -1,0 +1,241 @@
+//! The contact law: a composition of sub-models evaluated in one fixed order.
+//!
+//! [`evaluate`] is the single function that fixes the order (normal elastic → normal damping →
+//! friction load → tangential → rolling) and hands derived values explicitly from one stage to the
+//! next: the friction load F_crit is computed once and used by both the Coulomb cap and the rolling
+//! limit. Particle–particle and particle–wall contacts use the same function; a wall is a body of
+//! infinite radius and mass (R* = R_i, m* = m_i, ℓ_j = 0).
+
+pub mod hertz;
+pub mod jkr;
+pub mod rolling;
+pub mod tangential;
+
+pub use jkr::JkrLifecycle;
+pub use rolling::RollingModel;
+
+use crate::material::PairParams;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// Which normal load bounds friction (and rolling) in a cohesive contact (contact-model.md §2.1, §2.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum FrictionCap {
+    /// EDEM: the repulsive part of the JKR force, 4E*a³/(3R*) (default).
+    #[default]
+    Repulsive,
+    /// LAMMPS / Thornton: |F_JKR + 2 F_pulloff| = |F_JKR + 6πγR*|.
+    PullOffShifted,
+}
+
+/// Tangential model options (contact-model.md §1.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct TangentialModel {
+    /// Scale the spring by a/a_prev when the contact radius shrinks (LAMMPS `mindlin_rescale`),
+    /// which removes the energy the "total" spring creates on unloading. Off by default (EDEM parity).
+    pub rescale_on_unloading: bool,
+}
+
+/// The complete contact law of a model; the per-pair numbers live in [`PairParams`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ContactLaw {
+    /// JKR contact lifecycle for pairs with surface energy > 0.
+    pub jkr_lifecycle: JkrLifecycle,
+    /// Friction load of cohesive contacts.
+    pub friction_cap: FrictionCap,
+    /// Tangential options.
+    pub tangential: TangentialModel,
+    /// Rolling resistance model.
+    pub rolling: RollingModel,
+    /// Clamp the total normal force so damping never pulls (LIGGGHTS `limitForce`); off by default.
+    pub tensile_clamp: bool,
+}
+
+impl ContactLaw {
+    /// Overlap (≤ 0) below which no cohesive contact of effective radius `r_eff` exists; 0 without
+    /// cohesion. Used to size neighbour cut-offs.
+    pub fn max_gap(&self, r_eff: f64, p: &PairParams) -> f64 {
+        if p.surface_energy > 0.0 {
+            -self.jkr_lifecycle.break_overlap_over_l() * jkr::length_scale(r_eff, p.surface_energy, p.e_star)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Persistent state of one contact, carried from step to step and across neighbour rebuilds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactHistory {
+    /// Tangential spring displacement ξ (m), global frame.
+    pub spring: DVec3,
+    /// EPSD rolling spring torque M_k (N·m), global frame.
+    pub rolling: DVec3,
+    /// Hertz contact radius √(R*δ) at the last evaluation (m), 0 when not touching.
+    pub radius: f64,
+    /// Hysteretic JKR: the contact has formed and not yet broken.
+    pub touching: bool,
+}
+
+impl ContactHistory {
+    /// True when the history carries nothing (a fresh contact).
+    pub fn is_empty(&self) -> bool {
+        *self == ContactHistory::default()
+    }
+}
+
+/// Geometry and kinematics of one contact, as seen by the law.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactInput {
+    /// Unit normal pointing from j (or the wall) to i.
+    pub normal: DVec3,
+    /// Overlap δ (m), negative across a gap.
+    pub overlap: f64,
+    /// Effective radius R*.
+    pub r_eff: f64,
+    /// Effective mass m*.
+    pub m_eff: f64,
+    /// Lever arm of i, ℓ_i = R_i − δ/2.
+    pub lever_i: f64,
+    /// Lever arm of j (0 for a wall).
+    pub lever_j: f64,
+    /// Relative velocity of i with respect to j at the contact point.
+    pub v_rel: DVec3,
+    /// ω_i − ω_j.
+    pub omega_rel: DVec3,
+    /// 1/I_i + 1/I_j.
+    pub inv_inertia_sum: f64,
+    /// Time-step length.
+    pub dt: f64,
+    /// Step length for history increments (equals `dt`; 0 during the setup force evaluation).
+    pub history_dt: f64,
+}
+
+/// What a contact does this step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ContactOutput {
+    /// Force on i (N); j gets −force.
+    pub force: DVec3,
+    /// Torque on i (N·m), excluding the Standard rolling torque.
+    pub torque_i: DVec3,
+    /// Torque on j (N·m), excluding the Standard rolling torque.
+    pub torque_j: DVec3,
+    /// Standard rolling torque limit μ_r F_crit ℓ_i on i (N·m).
+    pub rolling_limit_i: f64,
+    /// Standard rolling torque limit μ_r F_crit ℓ_j on j (N·m).
+    pub rolling_limit_j: f64,
+    /// Normal force magnitude (signed, positive repulsive) (N).
+    pub normal_force: f64,
+}
+
+/// Evaluates one contact for one step, updating its history. Returns `None` when there is no contact
+/// (the history is then cleared).
+#[inline(always)]
+pub fn evaluate(law: &ContactLaw, p: &PairParams, c: &ContactInput, h: &mut ContactHistory) -> Option<ContactOutput> {
+    let n = c.normal;
+    let delta = c.overlap;
+    let r = c.r_eff;
+    // 1. Normal elastic force, contact radius and lifecycle.
+    let radius = hertz::contact_radius(r, delta);
+    let (f_elastic, f_load) = if p.surface_energy > 0.0 {
+        let gamma = p.surface_energy;
+        let alive = if delta > 0.0 {
+            true
+        } else {
+            let l = jkr::length_scale(r, gamma, p.e_star);
+            let reach = law.jkr_lifecycle.break_overlap_over_l() * l;
+            if law.jkr_lifecycle.is_hysteretic() {
+                h.touching && delta > reach
+            } else {
+                delta >= reach
+            }
+        };
+        if !alive {
+            *h = ContactHistory::default();
+            return None;
+        }
+        h.touching = true;
+        let a = jkr::contact_radius(delta, r, gamma, p.e_star);
+        let f = jkr::force(a, r, gamma, p.e_star);
+        let load = match law.friction_cap {
+            FrictionCap::Repulsive => jkr::repulsive_force(a, r, p.e_star),
+            FrictionCap::PullOffShifted => (f + 6.0 * std::f64::consts::PI * gamma * r).abs(),
+        };
+        (f, load)
+    } else {
+        if delta <= 0.0 {
+            *h = ContactHistory::default();
+            return None;
+        }
+        (hertz::elastic_force(p.e_star, radius, delta), f64::NAN)
+    };
+
+    // 2. Normal damping (EDEM form; S_n = 0 across a JKR gap).
+    let v_n = c.v_rel.dot(n);
+    let s_n = hertz::normal_stiffness(p.e_star, radius);
+    let eta_n = hertz::damping_coefficient(p.damping, s_n, c.m_eff);
+    let mut f_n = f_elastic - eta_n * v_n;
+    if law.tensile_clamp {
+        f_n = f_n.max(f_elastic.min(0.0));
+    }
+    // 3. Friction load, computed once for the Coulomb cap and the rolling limit.
+    let load = if p.surface_energy > 0.0 { f_load } else { f_n.abs() };
+
+    // 4. Tangential spring (only while physically touching).
+    let mut out = ContactOutput { normal_force: f_n, ..Default::default() };
+    let mut f_t = DVec3::ZERO;
+    if radius > 0.0 {
+        if law.tangential.rescale_on_unloading && radius < h.radius && h.radius > 0.0 {
+            h.spring *= radius / h.radius;
+        }
+        let s_t = hertz::tangential_stiffness(p.g_star, radius);
+        let v_t = c.v_rel - v_n * n;
+        let t = tangential::TangentialInput {
+            normal: n,
+            v_t,
+            stiffness: s_t,
+            damping: hertz::damping_coefficient(p.damping, s_t, c.m_eff),
+            limit: p.friction * load,
+            dt: c.history_dt,
+        };
+        f_t = tangential::mindlin(&mut h.spring, &t);
+    } else {
+        h.spring = DVec3::ZERO;
+    }
+    h.radius = radius;
+    let arm = n.cross(f_t);
+    out.force = f_n * n + f_t;
+    out.torque_i = -c.lever_i * arm;
+    out.torque_j = -c.lever_j * arm;
+
+    // 5. Rolling resistance.
+    let mu_r = p.rolling_friction;
+    if mu_r > 0.0 {
+        match law.rolling {
+            RollingModel::Standard => {
+                out.rolling_limit_i = mu_r * load * c.lever_i;
+                out.rolling_limit_j = mu_r * load * c.lever_j;
+            }
+            RollingModel::RelativeSpin | RollingModel::Epsd { .. } => {
+                let k_n = if delta > 0.0 { hertz::elastic_force(p.e_star, radius, delta) / delta } else { 0.0 };
+                let ri = rolling::PairRollingInput {
+                    normal: n,
+                    omega_rel: c.omega_rel,
+                    load,
+                    r_eff: r,
+                    mu: mu_r,
+                    k_n,
+                    inv_inertia_sum: c.inv_inertia_sum,
+                    dt: c.history_dt,
+                    dt_cap: c.dt,
+                };
+                let tau = match law.rolling {
+                    RollingModel::Epsd { damping_ratio } => rolling::epsd_torque(&mut h.rolling, &ri, damping_ratio),
+                    _ => rolling::relative_spin_torque(&ri),
+                };
+                out.torque_i += tau;
+                out.torque_j -= tau;
+            }
+        }
+    }
+    Some(out)
+}

@@ -1,0 +1,135 @@
+//! Errors of the particle engine. Every variant says what was wrong and why, in words a user can act on.
+
+use std::fmt;
+
+/// An error from building or stepping a DEM model.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DemError {
+    /// A material or interaction parameter is physically impossible.
+    InvalidParameter {
+        /// What the parameter is (e.g. `material 0 poisson`).
+        what: String,
+        /// The value given.
+        value: f64,
+        /// Why it is refused and what is expected.
+        reason: String,
+    },
+    /// Two materials that can touch have no interaction defined.
+    MissingInteraction {
+        /// First material index.
+        a: usize,
+        /// Second material index.
+        b: usize,
+    },
+    /// An index (material, particle, wall) does not exist.
+    UnknownIndex {
+        /// What kind of object.
+        what: &'static str,
+        /// The index given.
+        index: usize,
+        /// How many exist.
+        len: usize,
+    },
+    /// The time step cannot be used.
+    TimeStep {
+        /// The step asked for (s).
+        step: f64,
+        /// Why it is refused.
+        reason: String,
+    },
+    /// The run went unstable; the state is left as it was when detected.
+    Unstable(Instability),
+}
+
+/// Diagnosis of an unstable run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Instability {
+    /// Simulated time at detection (s).
+    pub time: f64,
+    /// Step number at detection.
+    pub step: u64,
+    /// Stable id of the particle concerned.
+    pub particle_id: u32,
+    /// Its position (m).
+    pub position: [f64; 3],
+    /// What happened.
+    pub cause: InstabilityCause,
+}
+
+/// The reason a run was declared unstable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InstabilityCause {
+    /// A position, velocity or force became NaN or infinite.
+    NonFinite,
+    /// A particle–particle overlap exceeded the allowed fraction of the smaller radius.
+    Overlap {
+        /// Stable id of the other particle.
+        other_id: u32,
+        /// Overlap divided by the smaller radius.
+        relative_overlap: f64,
+        /// The bound that was passed.
+        bound: f64,
+    },
+    /// A particle–wall overlap exceeded the allowed fraction of the radius.
+    WallOverlap {
+        /// Index of the wall.
+        wall: usize,
+        /// Overlap divided by the radius.
+        relative_overlap: f64,
+        /// The bound that was passed.
+        bound: f64,
+    },
+}
+
+impl fmt::Display for DemError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DemError::InvalidParameter { what, value, reason } => {
+                write!(f, "{what} = {value}: {reason}")
+            }
+            DemError::MissingInteraction { a, b } => write!(
+                f,
+                "no interaction defined between materials {a} and {b}, which can touch: \
+                 every pair of materials in use needs restitution, friction and surface energy"
+            ),
+            DemError::UnknownIndex { what, index, len } => {
+                write!(f, "{what} {index} does not exist (there are {len})")
+            }
+            DemError::TimeStep { step, reason } => write!(f, "time step {step:e} s refused: {reason}"),
+            DemError::Unstable(i) => write!(f, "{i}"),
+        }
+    }
+}
+
+impl fmt::Display for Instability {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let [x, y, z] = self.position;
+        write!(
+            f,
+            "run unstable at t = {:.6e} s (step {}): particle id {} at ({x:.6e}, {y:.6e}, {z:.6e}) m: ",
+            self.time, self.step, self.particle_id
+        )?;
+        match &self.cause {
+            InstabilityCause::NonFinite => write!(
+                f,
+                "its position, velocity or force is not finite (NaN or infinity); \
+                 the time step is probably too large for the stiffness or speed"
+            ),
+            InstabilityCause::Overlap { other_id, relative_overlap, bound } => write!(
+                f,
+                "overlap with particle id {other_id} is {relative_overlap:.3} of the smaller radius \
+                 (bound {bound}); reduce the time step or the impact speed, or raise the stiffness"
+            ),
+            InstabilityCause::WallOverlap { wall, relative_overlap, bound } => write!(
+                f,
+                "overlap with wall {wall} is {relative_overlap:.3} of its radius (bound {bound}); \
+                 reduce the time step or the wall speed"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DemError {}
+
+/// Shorthand for results of this crate.
+pub type DemResult<T> = Result<T, DemError>;

@@ -1,0 +1,495 @@
+//! The simulation: an immutable [`Model`] (law, mixed table, step, gravity) and the mutable state
+//! (particles, walls, contact lists, time), advanced by [`Simulation::step`].
+
+use crate::contact::ContactLaw;
+use crate::error::{DemError, DemResult, Instability, InstabilityCause};
+use crate::material::{effective_youngs, MaterialSet, PairTable};
+use crate::neighbor::Neighbours;
+use crate::particles::{ParticleSpec, Particles};
+use crate::step::{self, ForceContext};
+use crate::timestep::{self, TimeStep, TimeStepInfo};
+use crate::wall::{Wall, Wrench};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+/// Everything that does not change during a run.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Materials and interactions as given.
+    pub materials: MaterialSet,
+    /// Mixed pair parameters.
+    pub table: PairTable,
+    /// Contact law.
+    pub law: ContactLaw,
+    /// Gravity (m/s²).
+    pub gravity: DVec3,
+    /// The time step and what it was derived from.
+    pub time_step: TimeStepInfo,
+    /// Largest accepted overlap / smaller radius before the run is declared unstable.
+    pub overlap_bound: f64,
+}
+
+/// Wall-clock time spent in each stage of [`Simulation::step`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageTimes {
+    /// First half kick and drift.
+    pub kick_drift: Duration,
+    /// Neighbour rebuilds (sort, reorder, lists).
+    pub rebuild: Duration,
+    /// Particle–particle forces.
+    pub pair_forces: Duration,
+    /// Particle–wall forces and wall wrenches.
+    pub wall_forces: Duration,
+    /// Gather and second half kick.
+    pub gather_kick: Duration,
+}
+
+impl StageTimes {
+    /// Total of all stages.
+    pub fn total(&self) -> Duration {
+        self.kick_drift + self.rebuild + self.pair_forces + self.wall_forces + self.gather_kick
+    }
+}
+
+/// Sums over all particles (deterministic order).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Diagnostics {
+    /// Translational kinetic energy Σ ½ m v² (J).
+    pub kinetic_translational: f64,
+    /// Rotational kinetic energy Σ ½ I ω² (J).
+    pub kinetic_rotational: f64,
+    /// Linear momentum Σ m v (kg·m/s).
+    pub momentum: DVec3,
+    /// Angular momentum about the origin Σ (x × m v + I ω) (kg·m²/s).
+    pub angular_momentum: DVec3,
+    /// Largest speed (m/s).
+    pub max_speed: f64,
+    /// Mean speed (m/s).
+    pub mean_speed: f64,
+}
+
+impl Diagnostics {
+    /// Total kinetic energy (J).
+    pub fn kinetic(&self) -> f64 {
+        self.kinetic_translational + self.kinetic_rotational
+    }
+}
+
+/// Builds a [`Simulation`].
+#[derive(Debug, Clone)]
+pub struct SimulationBuilder {
+    materials: MaterialSet,
+    law: ContactLaw,
+    gravity: DVec3,
+    time_step: TimeStep,
+    reference_speed: f64,
+    skin: Option<f64>,
+    overlap_bound: f64,
+    particles: Vec<ParticleSpec>,
+    walls: Vec<Wall>,
+}
+
+impl SimulationBuilder {
+    /// Starts a model with these materials, the default law, no gravity and a 0.2 T_R step.
+    pub fn new(materials: MaterialSet) -> Self {
+        SimulationBuilder {
+            materials,
+            law: ContactLaw::default(),
+            gravity: DVec3::ZERO,
+            time_step: TimeStep::default(),
+            reference_speed: 1.0,
+            skin: None,
+            overlap_bound: 0.5,
+            particles: Vec::new(),
+            walls: Vec::new(),
+        }
+    }
+    /// Sets the contact law.
+    pub fn law(mut self, law: ContactLaw) -> Self {
+        self.law = law;
+        self
+    }
+    /// Sets gravity (m/s²).
+    pub fn gravity(mut self, g: DVec3) -> Self {
+        self.gravity = g;
+        self
+    }
+    /// Sets the time-step rule.
+    pub fn time_step(mut self, t: TimeStep) -> Self {
+        self.time_step = t;
+        self
+    }
+    /// Impact speed for the Hertz contact-time check (default 1 m/s).
+    pub fn reference_speed(mut self, v: f64) -> Self {
+        self.reference_speed = v;
+        self
+    }
+    /// Verlet skin (m); default 0.4 × the largest radius (0.2 diameters).
+    pub fn skin(mut self, skin: f64) -> Self {
+        self.skin = Some(skin);
+        self
+    }
+    /// Largest overlap / smaller radius before the run stops as unstable (default 0.5).
+    pub fn overlap_bound(mut self, b: f64) -> Self {
+        self.overlap_bound = b;
+        self
+    }
+    /// Adds one particle.
+    pub fn particle(mut self, p: ParticleSpec) -> Self {
+        self.particles.push(p);
+        self
+    }
+    /// Adds particles.
+    pub fn particles(mut self, ps: impl IntoIterator<Item = ParticleSpec>) -> Self {
+        self.particles.extend(ps);
+        self
+    }
+    /// Adds a wall.
+    pub fn wall(mut self, w: Wall) -> Self {
+        self.walls.push(w);
+        self
+    }
+
+    /// Validates and builds; evaluates the initial forces.
+    pub fn build(self) -> DemResult<Simulation> {
+        let mut particles = Particles::default();
+        for s in &self.particles {
+            particles.push(s, &self.materials)?;
+        }
+        let nm = self.materials.len();
+        let mut used = vec![false; nm];
+        for &m in &particles.material {
+            used[m as usize] = true;
+        }
+        for w in &self.walls {
+            if w.material.0 as usize >= nm {
+                return Err(DemError::UnknownIndex { what: "wall material", index: w.material.0 as usize, len: nm });
+            }
+            used[w.material.0 as usize] = true;
+        }
+        if self.walls.len() > u16::MAX as usize {
+            return Err(DemError::InvalidParameter { what: "wall count".into(), value: self.walls.len() as f64, reason: "at most 65535 walls".into() });
+        }
+        let table = self.materials.mix(&used)?;
+        if let RollingModelCheck::Bad(reason) = check_law(&self.law) {
+            return Err(DemError::InvalidParameter { what: "contact law".into(), value: f64::NAN, reason });
+        }
+        if !(self.overlap_bound > 0.0) {
+            return Err(DemError::InvalidParameter { what: "overlap_bound".into(), value: self.overlap_bound, reason: "must be positive".into() });
+        }
+        if !self.gravity.is_finite() {
+            return Err(DemError::InvalidParameter { what: "gravity".into(), value: f64::NAN, reason: "must be finite".into() });
+        }
+
+        // Time step: the smallest Rayleigh time and Hertz contact time over the particles.
+        let (mut t_r, mut t_c) = (f64::INFINITY, f64::INFINITY);
+        let mut r_max: f64 = 0.0;
+        for i in 0..particles.len() {
+            let m = self.materials.get(crate::MaterialId(particles.material[i])).copied().unwrap_or(crate::Material::rigid(0.0));
+            let r = particles.radius[i];
+            r_max = r_max.max(r);
+            t_r = t_r.min(timestep::rayleigh_time(r, m.density, m.shear_modulus(), m.poisson));
+            let e = effective_youngs(&m, &m);
+            t_c = t_c.min(timestep::hertz_contact_time(0.5 * particles.mass(i), 0.5 * r, e, self.reference_speed));
+        }
+        let time_step = if particles.is_empty() {
+            let dt = match self.time_step {
+                TimeStep::Fixed(dt) => dt,
+                TimeStep::Rayleigh { .. } => 1e-5,
+            };
+            TimeStepInfo { dt, rayleigh_time: f64::INFINITY, rayleigh_fraction: 0.0, contact_time: f64::INFINITY, reference_speed: self.reference_speed }
+        } else {
+            timestep::resolve(self.time_step, t_r, t_c, self.reference_speed)?
+        };
+
+        // Neighbour reach: the largest JKR gap for the largest particles.
+        let mut gap_pair: f64 = 0.0;
+        let mut gap_wall: f64 = 0.0;
+        for a in 0..nm {
+            for b in 0..nm {
+                if !(used[a] && used[b]) {
+                    continue;
+                }
+                let pp = table.get(a as u16, b as u16);
+                gap_pair = gap_pair.max(self.law.max_gap(0.5 * r_max, pp));
+                gap_wall = gap_wall.max(self.law.max_gap(r_max, pp));
+            }
+        }
+        let skin = self.skin.unwrap_or(0.4 * r_max);
+        if !(skin > 0.0 && skin.is_finite()) && !particles.is_empty() {
+            return Err(DemError::InvalidParameter { what: "skin".into(), value: skin, reason: "the Verlet skin must be positive (m)".into() });
+        }
+        let nb = Neighbours::new(skin, gap_pair * 1.001, gap_wall * 1.001);
+        let model = Model { materials: self.materials, table, law: self.law, gravity: self.gravity, time_step, overlap_bound: self.overlap_bound };
+        let mut sim = Simulation {
+            model,
+            particles,
+            walls: self.walls,
+            wall_wrench: Vec::new(),
+            nb,
+            time: 0.0,
+            steps: 0,
+            times: StageTimes::default(),
+        };
+        sim.wall_wrench = vec![Wrench::default(); sim.walls.len()];
+        sim.nb.rebuild(&mut sim.particles, &sim.walls);
+        sim.evaluate_forces(0.0)?;
+        Ok(sim)
+    }
+}
+
+enum RollingModelCheck {
+    Ok,
+    Bad(String),
+}
+
+fn check_law(law: &ContactLaw) -> RollingModelCheck {
+    if let crate::contact::RollingModel::Epsd { damping_ratio } = law.rolling {
+        if !(damping_ratio >= 0.0 && damping_ratio.is_finite()) {
+            return RollingModelCheck::Bad(format!("EPSD rolling damping ratio {damping_ratio} must be finite and ≥ 0"));
+        }
+    }
+    RollingModelCheck::Ok
+}
+
+/// A running DEM simulation.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    model: Model,
+    particles: Particles,
+    walls: Vec<Wall>,
+    wall_wrench: Vec<Wrench>,
+    nb: Neighbours,
+    time: f64,
+    steps: u64,
+    times: StageTimes,
+}
+
+impl Simulation {
+    /// The immutable model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// The particles (arrays in the engine's current order; use `id` for identity).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+    /// Mutable access to particle state between steps (velocities, positions); the lists are rebuilt
+    /// at the next step if positions changed beyond the skin.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        &mut self.particles
+    }
+    /// The walls.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+    /// Mutable walls (velocity fields, torque points) between steps.
+    pub fn walls_mut(&mut self) -> &mut [Wall] {
+        &mut self.walls
+    }
+    /// Wrench of the particles on wall `k` at the last step (torque about its torque point).
+    pub fn wall_wrench(&self, k: usize) -> Wrench {
+        self.wall_wrench[k]
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.steps
+    }
+    /// Time step (s).
+    pub fn dt(&self) -> f64 {
+        self.model.time_step.dt
+    }
+    /// Neighbour structures (pair and wall lists with histories).
+    pub fn neighbours(&self) -> &Neighbours {
+        &self.nb
+    }
+    /// Time spent per stage so far.
+    pub fn stage_times(&self) -> StageTimes {
+        self.times
+    }
+    /// Resets the stage timers.
+    pub fn reset_stage_times(&mut self) {
+        self.times = StageTimes::default();
+    }
+    /// Replaces the contact law (e.g. switching cohesion on in a settled bed). The neighbour reach is
+    /// recomputed and the lists rebuilt.
+    pub fn set_law(&mut self, law: ContactLaw) -> DemResult<()> {
+        if let RollingModelCheck::Bad(reason) = check_law(&law) {
+            return Err(DemError::InvalidParameter { what: "contact law".into(), value: f64::NAN, reason });
+        }
+        self.model.law = law;
+        self.refresh_reach();
+        Ok(())
+    }
+    /// Replaces the interactions (mixing again), e.g. to switch surface energy on after settling.
+    pub fn set_materials(&mut self, materials: MaterialSet) -> DemResult<()> {
+        let mut used = vec![false; materials.len()];
+        for &m in &self.particles.material {
+            if m as usize >= used.len() {
+                return Err(DemError::UnknownIndex { what: "material", index: m as usize, len: used.len() });
+            }
+            used[m as usize] = true;
+        }
+        for w in &self.walls {
+            if w.material.0 as usize >= used.len() {
+                return Err(DemError::UnknownIndex { what: "wall material", index: w.material.0 as usize, len: used.len() });
+            }
+            used[w.material.0 as usize] = true;
+        }
+        self.model.table = materials.mix(&used)?;
+        self.model.materials = materials;
+        self.refresh_reach();
+        Ok(())
+    }
+
+    fn refresh_reach(&mut self) {
+        let r_max = self.particles.radius.iter().copied().fold(0.0, f64::max);
+        let (mut gp, mut gw): (f64, f64) = (0.0, 0.0);
+        for p in self.model.table.iter() {
+            gp = gp.max(self.model.law.max_gap(0.5 * r_max, p));
+            gw = gw.max(self.model.law.max_gap(r_max, p));
+        }
+        self.nb.gap_pair = gp * 1.001;
+        self.nb.gap_wall = gw * 1.001;
+        self.nb.rebuild(&mut self.particles, &self.walls);
+    }
+
+    /// Advances one step. On instability the state is left as detected and the error says which particle.
+    pub fn step(&mut self) -> DemResult<()> {
+        let dt = self.model.time_step.dt;
+        let t0 = Instant::now();
+        let disp2 = step::kick_drift(&mut self.particles, &self.nb.x_ref, dt);
+        let t1 = Instant::now();
+        self.times.kick_drift += t1 - t0;
+        self.time += dt;
+        self.steps += 1;
+        if disp2.is_nan() {
+            return Err(self.non_finite());
+        }
+        if disp2 > self.nb.trigger_squared() {
+            self.nb.rebuild(&mut self.particles, &self.walls);
+        }
+        self.times.rebuild += t1.elapsed();
+        self.evaluate_forces(dt)
+    }
+
+    /// Advances `n` steps.
+    pub fn run(&mut self, n: u64) -> DemResult<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Forces at the current positions; `history_dt` = 0 evaluates without advancing histories (setup).
+    fn evaluate_forces(&mut self, history_dt: f64) -> DemResult<()> {
+        let dt = self.model.time_step.dt;
+        let ctx = ForceContext { law: &self.model.law, table: &self.model.table, dt, history_dt };
+        let t0 = Instant::now();
+        let pair_peak = step::pair_forces(ctx, &self.particles, &mut self.nb);
+        let t1 = Instant::now();
+        let wall_peak = step::wall_forces(ctx, &self.particles, &self.walls, &mut self.nb);
+        step::wall_wrenches(&self.walls, &self.nb, &mut self.wall_wrench);
+        let t2 = Instant::now();
+        let bad = step::gather_kick(&mut self.particles, &self.nb, self.model.gravity, dt);
+        let t3 = Instant::now();
+        self.times.pair_forces += t1 - t0;
+        self.times.wall_forces += t2 - t1;
+        self.times.gather_kick += t3 - t2;
+        if bad.is_some() {
+            return Err(self.non_finite());
+        }
+        let bound = self.model.overlap_bound;
+        if pair_peak.relative > bound {
+            let k = pair_peak.index;
+            let (i, j) = (self.nb.pairs.first[k] as usize, self.nb.pairs.second[k] as usize);
+            return Err(self.instability(i, InstabilityCause::Overlap { other_id: self.particles.id[j], relative_overlap: pair_peak.relative, bound }));
+        }
+        if wall_peak.relative > bound {
+            let k = wall_peak.index;
+            let i = self.nb.walls.particle[k] as usize;
+            let wall = self.nb.walls.wall[k] as usize;
+            return Err(self.instability(i, InstabilityCause::WallOverlap { wall, relative_overlap: wall_peak.relative, bound }));
+        }
+        Ok(())
+    }
+
+    fn instability(&self, i: usize, cause: InstabilityCause) -> DemError {
+        let x = self.particles.position[i];
+        DemError::Unstable(Instability { time: self.time, step: self.steps, particle_id: self.particles.id[i], position: x.to_array(), cause })
+    }
+
+    fn non_finite(&self) -> DemError {
+        let p = &self.particles;
+        let i = (0..p.len())
+            .find(|&i| !(p.position[i].is_finite() && p.velocity[i].is_finite() && p.angular_velocity[i].is_finite()))
+            .unwrap_or(0);
+        self.instability(i, InstabilityCause::NonFinite)
+    }
+
+    /// Energies and momenta (deterministic: fixed chunks summed in order). Velocities are the full-step
+    /// values v^n between steps.
+    pub fn diagnostics(&self) -> Diagnostics {
+        let p = &self.particles;
+        let chunks: Vec<Diagnostics> = (0..p.len().div_ceil(crate::neighbor::ROW_CHUNK))
+            .into_par_iter()
+            .map(|ch| {
+                let mut d = Diagnostics::default();
+                let lo = ch * crate::neighbor::ROW_CHUNK;
+                let hi = (lo + crate::neighbor::ROW_CHUNK).min(p.len());
+                for i in lo..hi {
+                    let m = 1.0 / p.inv_mass[i];
+                    let inertia = 1.0 / p.inv_inertia[i];
+                    let (v, w) = (p.velocity[i], p.angular_velocity[i]);
+                    d.kinetic_translational += 0.5 * m * v.length_squared();
+                    d.kinetic_rotational += 0.5 * inertia * w.length_squared();
+                    d.momentum += m * v;
+                    d.angular_momentum += p.position[i].cross(m * v) + inertia * w;
+                    let s = v.length();
+                    d.max_speed = d.max_speed.max(s);
+                    d.mean_speed += s;
+                }
+                d
+            })
+            .collect();
+        let mut d = Diagnostics::default();
+        for c in chunks {
+            d.kinetic_translational += c.kinetic_translational;
+            d.kinetic_rotational += c.kinetic_rotational;
+            d.momentum += c.momentum;
+            d.angular_momentum += c.angular_momentum;
+            d.max_speed = d.max_speed.max(c.max_speed);
+            d.mean_speed += c.mean_speed;
+        }
+        if !p.is_empty() {
+            d.mean_speed /= p.len() as f64;
+        }
+        d
+    }
+
+    /// Number of particle pairs in contact (including JKR pairs across a gap) at the last step.
+    pub fn contact_count(&self) -> usize {
+        self.nb.pairs.out.iter().filter(|o| **o != crate::neighbor::PairOutput::default()).count()
+    }
+
+    /// Number of particle–wall contacts at the last step.
+    pub fn wall_contact_count(&self) -> usize {
+        self.nb.walls.out.iter().filter(|o| **o != crate::neighbor::WallOutput::default()).count()
+    }
+
+    /// Bytes of engine memory per particle (particle arrays, lists with history, buffers).
+    pub fn bytes_per_particle(&self) -> f64 {
+        let n = self.particles.len().max(1);
+        (Particles::bytes_per_particle() * n + self.nb.bytes()) as f64 / n as f64
+    }
+
+    /// Array index of the particle with stable id `id`.
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        self.particles.index_of(id)
+    }
+}

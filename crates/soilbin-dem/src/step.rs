@@ -1,0 +1,278 @@
+//! The stages of one step. Each is `fn stage(model, state…)` over the data that flows through it.
+//!
+//! Velocity Verlet (contact-model.md §4, LAMMPS `fix nve/sphere`):
+//! 1. [`kick_drift`]: v^{n+½} = v^n + (Δt/2)F^n/m, ω likewise; x^{n+1} = x^n + Δt v^{n+½};
+//! 2. neighbour rebuild when the largest displacement passes skin/2;
+//! 3. [`pair_forces`] and [`wall_forces`] at x^{n+1} with v^{n+½}, ω^{n+½} (each pair once);
+//! 4. [`gather_kick`]: per particle, in a fixed order, Σ pair + wall + gravity, the Standard rolling
+//!    torque, then v^{n+1} = v^{n+½} + (Δt/2)F^{n+1}/m.
+
+use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
+use crate::contact::rolling::standard_torque;
+use crate::material::PairTable;
+use crate::neighbor::{Neighbours, PairOutput, WallOutput, PAIR_CHUNK, ROW_CHUNK};
+use crate::particles::Particles;
+use crate::wall::{Wall, Wrench};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Immutable numbers every force stage needs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ForceContext<'a> {
+    pub law: &'a ContactLaw,
+    pub table: &'a PairTable,
+    pub dt: f64,
+    pub history_dt: f64,
+}
+
+/// Largest relative overlap found by a force stage, with its contact index.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct OverlapPeak {
+    pub relative: f64,
+    pub index: usize,
+}
+
+impl OverlapPeak {
+    const NONE: OverlapPeak = OverlapPeak { relative: f64::NEG_INFINITY, index: usize::MAX };
+    fn max(a: OverlapPeak, b: OverlapPeak) -> OverlapPeak {
+        // deterministic: larger overlap, then smaller index
+        if b.relative > a.relative || (b.relative == a.relative && b.index < a.index) {
+            b
+        } else {
+            a
+        }
+    }
+}
+
+/// Stage 1: first half kick and drift. Returns the largest squared displacement since the last
+/// rebuild (NaN-propagating, so a non-finite particle forces a check).
+pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64) -> f64 {
+    let half = 0.5 * dt;
+    let Particles { position, velocity, angular_velocity, inv_mass, inv_inertia, force, torque, .. } = p;
+    position
+        .par_chunks_mut(ROW_CHUNK)
+        .zip(velocity.par_chunks_mut(ROW_CHUNK))
+        .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
+        .enumerate()
+        .map(|(ch, ((x, v), w))| {
+            let base = ch * ROW_CHUNK;
+            let mut worst: f64 = 0.0;
+            for k in 0..x.len() {
+                let i = base + k;
+                v[k] += half * inv_mass[i] * force[i];
+                w[k] += half * inv_inertia[i] * torque[i];
+                x[k] += dt * v[k];
+                let d2 = (x[k] - x_ref[i]).length_squared();
+                worst = if d2.is_nan() { f64::NAN } else { worst.max(d2) };
+            }
+            worst
+        })
+        .reduce(|| 0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+}
+
+/// Stage 3a: every particle pair once. Returns the largest δ / min(R_i, R_j).
+pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours) -> OverlapPeak {
+    let gap = nb.gap_pair;
+    let pl = &mut nb.pairs;
+    let (first, second) = (&pl.first, &pl.second);
+    pl.history
+        .par_chunks_mut(PAIR_CHUNK)
+        .zip(pl.out.par_chunks_mut(PAIR_CHUNK))
+        .enumerate()
+        .map(|(ch, (hist, out))| {
+            let base = ch * PAIR_CHUNK;
+            let mut peak = OverlapPeak::NONE;
+            for k in 0..hist.len() {
+                let (i, j) = (first[base + k] as usize, second[base + k] as usize);
+                let d = p.position[i] - p.position[j];
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let rsum = ri + rj;
+                let r2 = d.length_squared();
+                let h = &mut hist[k];
+                let reach = rsum + gap;
+                if r2 >= reach * reach {
+                    if h.radius != 0.0 || h.touching {
+                        *h = ContactHistory::default();
+                    }
+                    out[k] = PairOutput::default();
+                    continue;
+                }
+                let dist = r2.sqrt();
+                let n = d / dist;
+                let delta = rsum - dist;
+                let rel = delta / ri.min(rj);
+                if rel > peak.relative {
+                    peak = OverlapPeak { relative: rel, index: base + k };
+                }
+                let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+                let (wi, wj) = (p.angular_velocity[i], p.angular_velocity[j]);
+                let input = ContactInput {
+                    normal: n,
+                    overlap: delta,
+                    r_eff: ri * rj / rsum,
+                    m_eff: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
+                    lever_i: li,
+                    lever_j: lj,
+                    v_rel: (p.velocity[i] - p.velocity[j]) - (li * wi + lj * wj).cross(n),
+                    omega_rel: wi - wj,
+                    inv_inertia_sum: p.inv_inertia[i] + p.inv_inertia[j],
+                    dt: ctx.dt,
+                    history_dt: ctx.history_dt,
+                };
+                let params = ctx.table.get(p.material[i], p.material[j]);
+                out[k] = match evaluate(ctx.law, params, &input, h) {
+                    Some(o) => PairOutput {
+                        force: o.force,
+                        torque_i: o.torque_i,
+                        torque_j: o.torque_j,
+                        rolling_i: o.rolling_limit_i,
+                        rolling_j: o.rolling_limit_j,
+                    },
+                    None => PairOutput::default(),
+                };
+            }
+            peak
+        })
+        .reduce(|| OverlapPeak::NONE, OverlapPeak::max)
+}
+
+/// Stage 3b: every particle–wall candidate. Returns the largest δ / R_i.
+pub(crate) fn wall_forces(ctx: ForceContext, p: &Particles, walls: &[Wall], nb: &mut Neighbours) -> OverlapPeak {
+    let gap = nb.gap_wall;
+    let wl = &mut nb.walls;
+    let (particle, wall, feature) = (&wl.particle, &wl.wall, &wl.feature);
+    wl.history
+        .par_chunks_mut(PAIR_CHUNK)
+        .zip(wl.out.par_chunks_mut(PAIR_CHUNK))
+        .enumerate()
+        .map(|(ch, (hist, out))| {
+            let base = ch * PAIR_CHUNK;
+            let mut peak = OverlapPeak::NONE;
+            for k in 0..hist.len() {
+                let i = particle[base + k] as usize;
+                let w = &walls[wall[base + k] as usize];
+                let h = &mut hist[k];
+                let xi = p.position[i];
+                let ri = p.radius[i];
+                let sp = match w.shape.closest(feature[base + k], xi) {
+                    Some(sp) if sp.distance < ri + gap => sp,
+                    _ => {
+                        if h.radius != 0.0 || h.touching {
+                            *h = ContactHistory::default();
+                        }
+                        out[k] = WallOutput::default();
+                        continue;
+                    }
+                };
+                let n = sp.normal;
+                let delta = ri - sp.distance;
+                let rel = delta / ri;
+                if rel > peak.relative {
+                    peak = OverlapPeak { relative: rel, index: base + k };
+                }
+                let li = ri - 0.5 * delta;
+                let wi = p.angular_velocity[i];
+                let input = ContactInput {
+                    normal: n,
+                    overlap: delta,
+                    r_eff: ri,
+                    m_eff: 1.0 / p.inv_mass[i],
+                    lever_i: li,
+                    lever_j: 0.0,
+                    v_rel: p.velocity[i] - li * wi.cross(n) - w.velocity_at(sp.point),
+                    omega_rel: wi - w.angular_velocity,
+                    inv_inertia_sum: p.inv_inertia[i],
+                    dt: ctx.dt,
+                    history_dt: ctx.history_dt,
+                };
+                let params = ctx.table.get(p.material[i], w.material.0);
+                out[k] = match evaluate(ctx.law, params, &input, h) {
+                    Some(o) => WallOutput {
+                        force: o.force,
+                        torque: o.torque_i,
+                        rolling: o.rolling_limit_i,
+                        wall_torque: o.torque_j,
+                        point: sp.point,
+                    },
+                    None => WallOutput::default(),
+                };
+            }
+            peak
+        })
+        .reduce(|| OverlapPeak::NONE, OverlapPeak::max)
+}
+
+/// Stage 3c: the wrench of the particles on each wall, summed in contact order (deterministic).
+pub(crate) fn wall_wrenches(walls: &[Wall], nb: &Neighbours, wrench: &mut [Wrench]) {
+    for w in wrench.iter_mut() {
+        *w = Wrench::default();
+    }
+    let wl = &nb.walls;
+    for (k, o) in wl.out.iter().enumerate() {
+        if o.force == DVec3::ZERO && o.wall_torque == DVec3::ZERO {
+            continue;
+        }
+        let wi = wl.wall[k] as usize;
+        let f = -o.force;
+        wrench[wi].force += f;
+        wrench[wi].torque += (o.point - walls[wi].torque_point).cross(f) + o.wall_torque;
+    }
+}
+
+/// Stage 4: gather every contribution per particle in a fixed order, then the second half kick.
+/// Returns the index of the first particle whose state is not finite, if any.
+pub(crate) fn gather_kick(p: &mut Particles, nb: &Neighbours, gravity: DVec3, dt: f64) -> Option<usize> {
+    let half = 0.5 * dt;
+    let pl = &nb.pairs;
+    let wl = &nb.walls;
+    let Particles { velocity, angular_velocity, inv_mass, inv_inertia, force, torque, .. } = p;
+    velocity
+        .par_chunks_mut(ROW_CHUNK)
+        .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
+        .zip(force.par_chunks_mut(ROW_CHUNK))
+        .zip(torque.par_chunks_mut(ROW_CHUNK))
+        .enumerate()
+        .map(|(ch, (((v, w), f), t))| {
+            let base = ch * ROW_CHUNK;
+            let mut bad = None;
+            for k in 0..v.len() {
+                let i = base + k;
+                let mut fi = gravity / inv_mass[i];
+                let mut ti = DVec3::ZERO;
+                let mut limit = 0.0;
+                for q in pl.row_start[i] as usize..pl.row_start[i + 1] as usize {
+                    let o = &pl.out[q];
+                    fi += o.force;
+                    ti += o.torque_i;
+                    limit += o.rolling_i;
+                }
+                for &q in &pl.second_pairs[pl.second_start[i] as usize..pl.second_start[i + 1] as usize] {
+                    let o = &pl.out[q as usize];
+                    fi -= o.force;
+                    ti += o.torque_j;
+                    limit += o.rolling_j;
+                }
+                for o in &wl.out[wl.start[i] as usize..wl.start[i + 1] as usize] {
+                    fi += o.force;
+                    ti += o.torque;
+                    limit += o.rolling;
+                }
+                if limit > 0.0 {
+                    ti += standard_torque(limit, w[k], ti, inv_inertia[i], dt);
+                }
+                f[k] = fi;
+                t[k] = ti;
+                v[k] += half * inv_mass[i] * fi;
+                w[k] += half * inv_inertia[i] * ti;
+                if bad.is_none() && !(v[k].is_finite() && w[k].is_finite()) {
+                    bad = Some(i);
+                }
+            }
+            bad
+        })
+        .reduce(|| None, |a, b| match (a, b) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, None) => x,
+            (None, y) => y,
+        })
+}
