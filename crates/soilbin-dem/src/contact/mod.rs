@@ -13,6 +13,7 @@ pub mod tangential;
 
 pub use jkr::JkrLifecycle;
 pub use rolling::RollingModel;
+pub use tangential::SlipSpring;
 
 use crate::material::PairParams;
 use glam::DVec3;
@@ -31,6 +32,8 @@ pub enum FrictionCap {
 /// Tangential model options (contact-model.md §1.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct TangentialModel {
+    /// How the spring is stored while sliding (see [`tangential::SlipSpring`]).
+    pub slip_spring: tangential::SlipSpring,
     /// Scale the spring by a/a_prev when the contact radius shrinks (LAMMPS `mindlin_rescale`),
     /// which removes the energy the "total" spring creates on unloading. Off by default (EDEM parity).
     pub rescale_on_unloading: bool,
@@ -196,6 +199,7 @@ pub fn evaluate(law: &ContactLaw, p: &PairParams, c: &ContactInput, h: &mut Cont
             damping: hertz::damping_coefficient(p.damping, s_t, c.m_eff),
             limit: p.friction * load,
             dt: c.history_dt,
+            slip: law.tangential.slip_spring,
         };
         f_t = tangential::mindlin(&mut h.spring, &t);
     } else {
