@@ -347,14 +347,19 @@ impl Neighbours {
                     f[k] = i as u32;
                     s[k] = j;
                     if has_old {
-                        let (a, b) = {
-                            let (oi, oj) = (perm[i], perm[j as usize]);
-                            (oi.min(oj) as usize, oi.max(oj))
-                        };
+                        let (oi, oj) = (perm[i], perm[j as usize]);
+                        let (a, b) = (oi.min(oj) as usize, oi.max(oj));
                         if a + 1 < old.row_start.len() {
                             let (lo, hi) = (old.row_start[a] as usize, old.row_start[a + 1] as usize);
                             if let Some(q) = old.second[lo..hi].iter().position(|&x| x == b) {
-                                h[k] = old.history[lo + q];
+                                let mut hist = old.history[lo + q];
+                                if oi > oj {
+                                    // the pair is stored the other way round now: i↔j flips the
+                                    // relative displacement and the relative rolling spring
+                                    hist.spring = -hist.spring;
+                                    hist.rolling = -hist.rolling;
+                                }
+                                h[k] = hist;
                             }
                         }
                     }

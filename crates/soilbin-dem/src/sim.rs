@@ -359,6 +359,12 @@ impl Simulation {
         self.nb.rebuild(&mut self.particles, &self.walls);
     }
 
+    /// Rebuilds the neighbour lists now (sorting the particles again), carrying every contact history.
+    /// Call after moving particles by more than half the skin between steps.
+    pub fn rebuild_neighbours(&mut self) {
+        self.nb.rebuild(&mut self.particles, &self.walls);
+    }
+
     /// Advances one step. On instability the state is left as detected and the error says which particle.
     pub fn step(&mut self) -> DemResult<()> {
         let dt = self.model.time_step.dt;
