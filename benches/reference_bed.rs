@@ -1,1 +1,94 @@
-fn main() {}
+//! The peers' reference soil bed (shared/peers/README.md): settle 20,000 steps without cohesion, then
+//! time 2,000 steps (45k) or 6,000 steps (5k) with surface energy 1.43 J/m² and without, at 1 and 2
+//! threads. Prints particle-steps per second, contacts and bytes per particle, and where the time goes;
+//! appends JSON lines to target/bench/reference_bed.jsonl for `benches/ratio.py`.
+//!
+//! `cargo bench --bench reference_bed -- [--bed 5k|45k] [--data DIR] [--settle-steps N] [--steps N]`
+//! With `--data DIR`, DIR/bed5k.data and DIR/bed45k.data from `tools/make_bed.py` are read (the peers'
+//! exact lattice); otherwise soilbin draws the same lattice with its own generator.
+
+#[path = "bed.rs"]
+mod bed;
+
+use soilbin_dem::*;
+use std::io::Write;
+use std::time::Instant;
+
+fn arg(name: &str) -> Option<String> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter().position(|a| a == name).and_then(|k| args.get(k + 1).cloned())
+}
+
+fn main() {
+    let only = arg("--bed");
+    let data = arg("--data");
+    let settle_steps: u64 = arg("--settle-steps").and_then(|s| s.parse().ok()).unwrap_or(20_000);
+    let steps_override: Option<u64> = arg("--steps").and_then(|s| s.parse().ok());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("machine: {} logical CPUs, load average {}", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1), load.trim());
+    std::fs::create_dir_all("target/bench").ok();
+    let mut jsonl = std::fs::OpenOptions::new().create(true).append(true).open("target/bench/reference_bed.jsonl").expect("open jsonl");
+    println!("| bed | N | model | rolling | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, lx, ly, timed) in bed::BEDS {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
+        let (_, soil, _) = bed::materials(0.0);
+        let particles = match &data {
+            Some(dir) => bed::read_lattice(&std::path::Path::new(dir).join(format!("bed{name}.data")), soil).unwrap_or_else(|e| panic!("{e}")),
+            None => bed::own_lattice(lx, ly, soil, 12345),
+        };
+        let n = particles.len();
+        // Settle (all threads), cohesion off, relative-spin rolling as LIGGGHTS settles its bed.
+        let mut settled = bed::build(particles, lx, ly, 0.0, RollingModel::RelativeSpin).expect("bed");
+        let t0 = Instant::now();
+        settled.run(settle_steps).expect("settle");
+        let ts = t0.elapsed().as_secs_f64();
+        let d = settled.diagnostics();
+        let (surface, phi) = bed::bed_stats(&settled, lx, ly);
+        println!(
+            "<!-- {name}: settled {settle_steps} steps in {ts:.1} s ({:.2e} p-steps/s, {} threads), surface {surface:.4} m, solid fraction {phi:.3}, mean |v| {:.2e}, max |v| {:.2e} m/s -->",
+            n as f64 * settle_steps as f64 / ts,
+            rayon::current_num_threads(),
+            d.mean_speed,
+            d.max_speed
+        );
+        let steps = steps_override.unwrap_or(timed);
+        for (model, gamma, rolling) in [("coh", bed::GAMMA, RollingModel::Standard), ("nocoh", 0.0, RollingModel::Standard), ("coh", bed::GAMMA, RollingModel::RelativeSpin)] {
+            for threads in [1usize, 2] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+                let (wall, sim) = pool.install(|| {
+                    let mut sim = settled.clone();
+                    sim.set_materials(bed::materials(gamma).0).expect("materials");
+                    sim.set_law(ContactLaw { rolling, ..Default::default() }).expect("law");
+                    sim.reset_stage_times();
+                    let r0 = sim.neighbours().rebuilds;
+                    let t = Instant::now();
+                    sim.run(steps).expect("bench run");
+                    let wall = t.elapsed().as_secs_f64();
+                    let rebuilds = sim.neighbours().rebuilds - r0;
+                    (wall, (sim, rebuilds))
+                });
+                let (sim, rebuilds) = sim;
+                let st = sim.stage_times();
+                let tot = st.total().as_secs_f64().max(1e-12);
+                let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / tot;
+                let rate = n as f64 * steps as f64 / wall;
+                let cpp = 2.0 * sim.contact_count() as f64 / n as f64;
+                let bpp = sim.bytes_per_particle();
+                let roll = format!("{rolling:?}");
+                println!(
+                    "| {name} | {n} | {model} | {roll} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
+                    pct(st.pair_forces), pct(st.wall_forces), pct(st.gather_kick), pct(st.kick_drift), pct(st.rebuild)
+                );
+                writeln!(
+                    jsonl,
+                    "{{\"code\":\"soilbin\",\"bed\":\"{name}\",\"n\":{n},\"model\":\"{model}\",\"rolling\":\"{roll}\",\"threads\":{threads},\"steps\":{steps},\"wall_s\":{wall},\"psteps_per_s\":{rate},\"contacts_per_particle\":{cpp},\"bytes_per_particle\":{bpp},\"rebuilds\":{rebuilds},\"load\":\"{}\"}}",
+                    load.trim()
+                )
+                .ok();
+            }
+        }
+    }
+}

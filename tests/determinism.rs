@@ -7,15 +7,32 @@ use glam::DVec3;
 use soilbin_dem::*;
 
 fn pour(threads: usize) -> (Vec<[u64; 9]>, u64, usize) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
-        let s = setup(Material::from_shear(2650.0, 1.0e7, 0.3).unwrap(), interaction(0.5, 0.5, 0.1, 1.43));
-        let ps = lattice(s.particle, [15, 15, 14], 5.6e-3, DVec3::new(3e-3, 3e-3, 3e-3), (2.25e-3, 2.75e-3), 42);
+        let s = setup(
+            Material::from_shear(2650.0, 1.0e7, 0.3).unwrap(),
+            interaction(0.5, 0.5, 0.1, 1.43),
+        );
+        let ps = lattice(
+            s.particle,
+            [15, 15, 14],
+            5.6e-3,
+            DVec3::new(3e-3, 3e-3, 3e-3),
+            (2.25e-3, 2.75e-3),
+            42,
+        );
         let n = ps.len();
         let mut sim = SimulationBuilder::new(s.mats.clone())
             .gravity(DVec3::new(0.0, 0.0, -9.81))
             .time_step(TimeStep::Fixed(2.5e-5))
-            .wall(Wall::fixed("bin", BoxInner::bin(DVec3::ZERO, DVec3::new(0.09, 0.09, 0.3)), s.wall))
+            .wall(Wall::fixed(
+                "bin",
+                BoxInner::bin(DVec3::ZERO, DVec3::new(0.09, 0.09, 0.3)),
+                s.wall,
+            ))
             .particles(ps.into_iter().enumerate().map(|(k, mut p)| {
                 p.velocity = DVec3::new(0.0, 0.0, -0.5 - 0.001 * (k % 7) as f64);
                 p.angular_velocity = DVec3::new(0.0, 0.0, (k % 5) as f64);

@@ -21,7 +21,12 @@ fn params(e: f64) -> PairParams {
     PairParams::mix(&soil(), &soil(), &interaction(e, 0.0, 0.0, GAMMA))
 }
 
-fn quasi_static(law: &ContactLaw, p: &PairParams, delta: f64, h: &mut ContactHistory) -> Option<f64> {
+fn quasi_static(
+    law: &ContactLaw,
+    p: &PairParams,
+    delta: f64,
+    h: &mut ContactHistory,
+) -> Option<f64> {
     let input = ContactInput {
         normal: DVec3::X,
         overlap: delta,
@@ -52,11 +57,18 @@ fn quasi_static_pull_test_of_each_lifecycle() {
         (JkrLifecycle::EdemV1, -2.5449, -1.832, 2e-3),
         (JkrLifecycle::Displacement, -2.5538, -5.0 / 3.0, 0.03),
     ] {
-        let law = ContactLaw { jkr_lifecycle: mode, ..Default::default() };
+        let law = ContactLaw {
+            jkr_lifecycle: mode,
+            ..Default::default()
+        };
         let mut h = ContactHistory::default();
         quasi_static(&law, &p, 5.0 * l, &mut h).unwrap(); // form the contact
         let f0 = quasi_static(&law, &p, 0.0, &mut h).unwrap();
-        assert!((f0 / pgr + 8.0 / 3.0).abs() < 1e-9, "{mode:?}: F(0) = {} πγR*", f0 / pgr);
+        assert!(
+            (f0 / pgr + 8.0 / 3.0).abs() < 1e-9,
+            "{mode:?}: F(0) = {} πγR*",
+            f0 / pgr
+        );
         // pull from δ = 5 L down in steps of 1e-5 L
         let n = 800_000;
         let (mut f_min, mut d_min, mut last) = (f64::INFINITY, 0.0, (0.0, 0.0));
@@ -78,10 +90,25 @@ fn quasi_static_pull_test_of_each_lifecycle() {
             }
         }
         let b = broke_at.expect("contact must break") / l;
-        assert!((b - brk).abs() < 2e-4, "{mode:?}: breaks at {b} L, expected {brk} L");
-        assert!((last.1 / pgr - f_brk).abs() < tol_f, "{mode:?}: force before break {} πγR*", last.1 / pgr);
-        assert!((f_min / pgr + 3.0).abs() < 1e-6, "{mode:?}: F_min {} πγR*", f_min / pgr);
-        assert!((d_min / l + 1.2277).abs() < 2e-3, "{mode:?}: F_min at {} L", d_min / l);
+        assert!(
+            (b - brk).abs() < 2e-4,
+            "{mode:?}: breaks at {b} L, expected {brk} L"
+        );
+        assert!(
+            (last.1 / pgr - f_brk).abs() < tol_f,
+            "{mode:?}: force before break {} πγR*",
+            last.1 / pgr
+        );
+        assert!(
+            (f_min / pgr + 3.0).abs() < 1e-6,
+            "{mode:?}: F_min {} πγR*",
+            f_min / pgr
+        );
+        assert!(
+            (d_min / l + 1.2277).abs() < 2e-3,
+            "{mode:?}: F_min at {} L",
+            d_min / l
+        );
     }
 }
 
@@ -95,22 +122,37 @@ fn only_edem_v1_attracts_before_contact() {
     assert!(f < 0.0);
     assert!(quasi_static(&edem, &p, -2.6 * l, &mut ContactHistory::default()).is_none());
     for mode in [JkrLifecycle::Lammps, JkrLifecycle::Displacement] {
-        let law = ContactLaw { jkr_lifecycle: mode, ..Default::default() };
-        assert!(quasi_static(&law, &p, -0.5 * l, &mut ContactHistory::default()).is_none(), "{mode:?}");
+        let law = ContactLaw {
+            jkr_lifecycle: mode,
+            ..Default::default()
+        };
+        assert!(
+            quasi_static(&law, &p, -0.5 * l, &mut ContactHistory::default()).is_none(),
+            "{mode:?}"
+        );
     }
 }
 
 fn head_on(mode: JkrLifecycle, v: f64, e: f64, steps: u64) -> Simulation {
     let s = setup(soil(), interaction(e, 0.0, 0.0, GAMMA));
-    let law = ContactLaw { jkr_lifecycle: mode, ..Default::default() };
+    let law = ContactLaw {
+        jkr_lifecycle: mode,
+        ..Default::default()
+    };
     let t_r = timestep::rayleigh_time(R, 2650.0, 1e7, 0.3);
     // start just outside the EDEM reach so every mode starts without contact
     let gap = 3.0 * jkr::length_scale(R / 2.0, GAMMA, effective_youngs(&soil(), &soil()));
     let mut sim = SimulationBuilder::new(s.mats.clone())
         .law(law)
         .time_step(TimeStep::Fixed(0.005 * t_r))
-        .particle(ParticleSpec { velocity: DVec3::X * v / 2.0, ..ParticleSpec::at_rest(s.particle, R, DVec3::new(-R - gap / 2.0, 0.0, 0.0)) })
-        .particle(ParticleSpec { velocity: -DVec3::X * v / 2.0, ..ParticleSpec::at_rest(s.particle, R, DVec3::new(R + gap / 2.0, 0.0, 0.0)) })
+        .particle(ParticleSpec {
+            velocity: DVec3::X * v / 2.0,
+            ..ParticleSpec::at_rest(s.particle, R, DVec3::new(-R - gap / 2.0, 0.0, 0.0))
+        })
+        .particle(ParticleSpec {
+            velocity: -DVec3::X * v / 2.0,
+            ..ParticleSpec::at_rest(s.particle, R, DVec3::new(R + gap / 2.0, 0.0, 0.0))
+        })
         .build()
         .unwrap();
     sim.run(steps).unwrap();
@@ -128,7 +170,11 @@ fn separation_work_of_each_lifecycle() {
     let mass = 2650.0 * 4.0 / 3.0 * PI * R.powi(3);
     let m_eff = mass / 2.0;
     let unit = PI * GAMMA * r_eff * l;
-    for (mode, w) in [(JkrLifecycle::Lammps, 3.5396 * unit), (JkrLifecycle::Displacement, 7.1672 * unit), (JkrLifecycle::EdemV1, 0.0)] {
+    for (mode, w) in [
+        (JkrLifecycle::Lammps, 3.5396 * unit),
+        (JkrLifecycle::Displacement, 7.1672 * unit),
+        (JkrLifecycle::EdemV1, 0.0),
+    ] {
         let v = (8.0 * 7.1672 * unit / m_eff).sqrt(); // ½ m* v² = 4 W_disp
         let sim = head_on(mode, v, 1.0, 40_000);
         let (_, v0, _) = state(&sim, 0);
@@ -137,7 +183,10 @@ fn separation_work_of_each_lifecycle() {
         assert!(v_out > 0.0, "{mode:?}: separated");
         assert_eq!(sim.contact_count(), 0, "{mode:?}: contact over");
         let expect = (v * v - 2.0 * w / m_eff).sqrt();
-        assert!(rel(v_out, expect) < 2e-3, "{mode:?}: v' = {v_out}, expected {expect} (v = {v})");
+        assert!(
+            rel(v_out, expect) < 2e-3,
+            "{mode:?}: v' = {v_out}, expected {expect} (v = {v})"
+        );
         let d = sim.diagnostics();
         assert!(d.momentum.length() < 1e-15, "momentum");
     }
@@ -158,12 +207,24 @@ fn damped_pair_settles_at_zero_force_overlap() {
     let s = setup(soil(), interaction(0.3, 0.5, 0.0, GAMMA));
     let mut sim = SimulationBuilder::new(s.mats.clone())
         .time_step(TimeStep::Fixed(1e-6))
-        .particle(ParticleSpec::at_rest(s.particle, R, DVec3::new(-R, 0.0, 0.0)))
-        .particle(ParticleSpec::at_rest(s.particle, R, DVec3::new(R, 0.0, 0.0)))
+        .particle(ParticleSpec::at_rest(
+            s.particle,
+            R,
+            DVec3::new(-R, 0.0, 0.0),
+        ))
+        .particle(ParticleSpec::at_rest(
+            s.particle,
+            R,
+            DVec3::new(R, 0.0, 0.0),
+        ))
         .build()
         .unwrap();
     sim.run(50_000).unwrap();
     let d = 2.0 * R - (state(&sim, 0).0 - state(&sim, 1).0).length();
     assert!(rel(d, d0) < 1e-4, "δ = {d:e}, δ0 = {d0:e}");
-    assert!(force(&sim, 0).length() < 1e-6 * PI * GAMMA * r_eff, "residual force {}", force(&sim, 0));
+    assert!(
+        force(&sim, 0).length() < 1e-6 * PI * GAMMA * r_eff,
+        "residual force {}",
+        force(&sim, 0)
+    );
 }

@@ -15,24 +15,41 @@ fn soil() -> Material {
 #[test]
 fn pair_list_contains_every_contact_of_a_brute_force_search() {
     let s = setup(soil(), interaction(0.5, 0.5, 0.1, 1.43));
-    let ps = lattice(s.particle, [12, 12, 12], 5.2e-3, DVec3::splat(3e-3), (2.25e-3, 2.75e-3), 7);
+    let ps = lattice(
+        s.particle,
+        [12, 12, 12],
+        5.2e-3,
+        DVec3::splat(3e-3),
+        (2.25e-3, 2.75e-3),
+        7,
+    );
     let mut sim = SimulationBuilder::new(s.mats.clone())
         .gravity(DVec3::new(0.0, 0.0, -9.81))
         .time_step(TimeStep::Fixed(2.5e-5))
-        .wall(Wall::fixed("bin", BoxInner::bin(DVec3::ZERO, DVec3::new(0.07, 0.07, 0.2)), s.wall))
+        .wall(Wall::fixed(
+            "bin",
+            BoxInner::bin(DVec3::ZERO, DVec3::new(0.07, 0.07, 0.2)),
+            s.wall,
+        ))
         .particles(ps)
         .build()
         .unwrap();
     sim.run(1500).unwrap();
-    assert!(sim.neighbours().rebuilds > 3, "the test must cross rebuilds: {}", sim.neighbours().rebuilds);
+    assert!(
+        sim.neighbours().rebuilds > 3,
+        "the test must cross rebuilds: {}",
+        sim.neighbours().rebuilds
+    );
     let p = sim.particles();
     let gap = sim.neighbours().gap_pair;
     let listed: HashSet<(u32, u32)> = {
         let pl = &sim.neighbours().pairs;
-        (0..pl.len()).map(|k| {
-            let (a, b) = (p.id[pl.first[k] as usize], p.id[pl.second[k] as usize]);
-            (a.min(b), a.max(b))
-        }).collect()
+        (0..pl.len())
+            .map(|k| {
+                let (a, b) = (p.id[pl.first[k] as usize], p.id[pl.second[k] as usize]);
+                (a.min(b), a.max(b))
+            })
+            .collect()
     };
     let mut touching = 0;
     for i in 0..p.len() {
@@ -41,11 +58,18 @@ fn pair_list_contains_every_contact_of_a_brute_force_search() {
             if d < p.radius[i] + p.radius[j] + gap {
                 touching += 1;
                 let key = (p.id[i].min(p.id[j]), p.id[i].max(p.id[j]));
-                assert!(listed.contains(&key), "pair {key:?} at overlap {} missing", p.radius[i] + p.radius[j] - d);
+                assert!(
+                    listed.contains(&key),
+                    "pair {key:?} at overlap {} missing",
+                    p.radius[i] + p.radius[j] - d
+                );
             }
         }
     }
-    assert!(touching > p.len(), "a packed bed has more than one contact per particle: {touching}");
+    assert!(
+        touching > p.len(),
+        "a packed bed has more than one contact per particle: {touching}"
+    );
 }
 
 fn springs_by_id(sim: &Simulation) -> HashMap<(u32, u32), DVec3> {
@@ -56,7 +80,11 @@ fn springs_by_id(sim: &Simulation) -> HashMap<(u32, u32), DVec3> {
         .map(|k| {
             let (a, b) = (p.id[pl.first[k] as usize], p.id[pl.second[k] as usize]);
             // orient as (smaller id relative to larger id)
-            let sp = if a < b { pl.history[k].spring } else { -pl.history[k].spring };
+            let sp = if a < b {
+                pl.history[k].spring
+            } else {
+                -pl.history[k].spring
+            };
             ((a.min(b), a.max(b)), sp)
         })
         .collect()
@@ -68,12 +96,23 @@ fn springs_by_id(sim: &Simulation) -> HashMap<(u32, u32), DVec3> {
 #[test]
 fn history_survives_rebuilds_and_reorders() {
     let s = setup(soil(), interaction(0.5, 0.5, 0.1, 1.43));
-    let ps = lattice(s.particle, [8, 8, 6], 5.0e-3, DVec3::splat(3e-3), (2.25e-3, 2.75e-3), 3);
+    let ps = lattice(
+        s.particle,
+        [8, 8, 6],
+        5.0e-3,
+        DVec3::splat(3e-3),
+        (2.25e-3, 2.75e-3),
+        3,
+    );
     let build = || {
         SimulationBuilder::new(s.mats.clone())
             .gravity(DVec3::new(2.0, 1.0, -9.81))
             .time_step(TimeStep::Fixed(2.5e-5))
-            .wall(Wall::fixed("bin", BoxInner::bin(DVec3::ZERO, DVec3::new(0.045, 0.045, 0.2)), s.wall))
+            .wall(Wall::fixed(
+                "bin",
+                BoxInner::bin(DVec3::ZERO, DVec3::new(0.045, 0.045, 0.2)),
+                s.wall,
+            ))
             .particles(ps.clone())
             // a huge skin: the reference run never needs to rebuild
             .skin(2.0e-3)
@@ -85,7 +124,11 @@ fn history_survives_rebuilds_and_reorders() {
     a.run(400).unwrap();
     b.run(400).unwrap();
     let before = springs_by_id(&b);
-    assert!(before.len() > 50, "sliding contacts with history: {}", before.len());
+    assert!(
+        before.len() > 50,
+        "sliding contacts with history: {}",
+        before.len()
+    );
     // scramble b's order: reverse the arrays, then rebuild (which sorts them again, possibly swapping pairs)
     b.rebuild_neighbours();
     let after = springs_by_id(&b);
@@ -103,7 +146,10 @@ fn history_survives_rebuilds_and_reorders() {
         dv = dv.max((va - vb).length());
     }
     // a lost or mis-oriented spring changes velocities by mm/s within a step; rounding stays far below
-    assert!(dx < 1e-12 && dv < 1e-9, "trajectories differ after forced rebuilds: |Δx| {dx:e} m, |Δv| {dv:e} m/s");
+    assert!(
+        dx < 1e-12 && dv < 1e-9,
+        "trajectories differ after forced rebuilds: |Δx| {dx:e} m, |Δv| {dv:e} m/s"
+    );
 }
 
 /// A hysteretic JKR pair pulled into the gap keeps its "touching" state through a rebuild.
@@ -111,13 +157,22 @@ fn history_survives_rebuilds_and_reorders() {
 fn jkr_pair_across_a_gap_is_never_dropped() {
     let s = setup(soil(), interaction(1.0, 0.0, 0.0, 1.43));
     let r = 2.5e-3;
-    let law = ContactLaw { jkr_lifecycle: JkrLifecycle::Lammps, ..Default::default() };
+    let law = ContactLaw {
+        jkr_lifecycle: JkrLifecycle::Lammps,
+        ..Default::default()
+    };
     let l = contact::jkr::length_scale(r / 2.0, 1.43, material::effective_youngs(&soil(), &soil()));
     let mut sim = SimulationBuilder::new(s.mats.clone())
         .law(law)
         .time_step(TimeStep::Fixed(1e-6))
-        .particle(ParticleSpec { velocity: DVec3::X * 0.02, ..ParticleSpec::at_rest(s.particle, r, DVec3::new(-r + 1e-6, 0.0, 0.0)) })
-        .particle(ParticleSpec { velocity: -DVec3::X * 0.02, ..ParticleSpec::at_rest(s.particle, r, DVec3::new(r - 1e-6, 0.0, 0.0)) })
+        .particle(ParticleSpec {
+            velocity: DVec3::X * 0.02,
+            ..ParticleSpec::at_rest(s.particle, r, DVec3::new(-r + 1e-6, 0.0, 0.0))
+        })
+        .particle(ParticleSpec {
+            velocity: -DVec3::X * 0.02,
+            ..ParticleSpec::at_rest(s.particle, r, DVec3::new(r - 1e-6, 0.0, 0.0))
+        })
         .build()
         .unwrap();
     sim.run(50).unwrap();
@@ -139,9 +194,15 @@ fn jkr_pair_across_a_gap_is_never_dropped() {
     let d = 2.0 * r - (state(&sim, 0).0 - state(&sim, 1).0).length();
     assert!(d < -0.5 * l && d > -1.2 * l, "δ/L = {}", d / l);
     let f_before = force(&sim, 0);
-    assert!(f_before.x > 0.0, "attraction across the gap pulls particle 0 (at −x) to +x: {f_before}");
+    assert!(
+        f_before.x > 0.0,
+        "attraction across the gap pulls particle 0 (at −x) to +x: {f_before}"
+    );
     sim.rebuild_neighbours();
     sim.step().unwrap();
     let f_after = force(&sim, 0);
-    assert!(f_after.x > 0.0 && rel(f_after.x, f_before.x) < 0.05, "after the rebuild: {f_after} vs {f_before}");
+    assert!(
+        f_after.x > 0.0 && rel(f_after.x, f_before.x) < 0.05,
+        "after the rebuild: {f_after} vs {f_before}"
+    );
 }

@@ -26,19 +26,34 @@ fn elastic_frictionless_collision_conserves_energy_to_second_order() {
     for dt in [4e-8, 2e-8] {
         let mut sim = SimulationBuilder::new(s.mats.clone())
             .time_step(TimeStep::Fixed(dt))
-            .particle(ParticleSpec { velocity: DVec3::new(1.0, 0.3, 0.0), ..ParticleSpec::at_rest(s.particle, r, DVec3::new(-r * 1.0001, 0.0, 0.0)) })
-            .particle(ParticleSpec { velocity: DVec3::new(-1.0, 0.0, 0.0), ..ParticleSpec::at_rest(s.particle, r, DVec3::new(r * 1.0001, 1e-3, 0.0)) })
+            .particle(ParticleSpec {
+                velocity: DVec3::new(1.0, 0.3, 0.0),
+                ..ParticleSpec::at_rest(s.particle, r, DVec3::new(-r * 1.0001, 0.0, 0.0))
+            })
+            .particle(ParticleSpec {
+                velocity: DVec3::new(-1.0, 0.0, 0.0),
+                ..ParticleSpec::at_rest(s.particle, r, DVec3::new(r * 1.0001, 1e-3, 0.0))
+            })
             .build()
             .unwrap();
         let ke0 = sim.diagnostics().kinetic();
         let p0 = sim.diagnostics().momentum;
-        run_impact(&mut sim, |s| 2.0 * r - (state(s, 0).0 - state(s, 1).0).length(), 10_000_000);
+        run_impact(
+            &mut sim,
+            |s| 2.0 * r - (state(s, 0).0 - state(s, 1).0).length(),
+            10_000_000,
+        );
         let d = sim.diagnostics();
         errors.push((d.kinetic() - ke0).abs() / ke0);
         assert!((d.momentum - p0).length() < 1e-15, "momentum");
     }
     assert!(errors[0] < 1e-6, "energy error {:e}", errors[0]);
-    assert!(errors[1] < errors[0] / 3.0, "second order: {:e} → {:e}", errors[0], errors[1]);
+    assert!(
+        errors[1] < errors[0] / 3.0,
+        "second order: {:e} → {:e}",
+        errors[0],
+        errors[1]
+    );
 }
 
 /// A frictional impact with e ≤ 1 never increases translational + rotational kinetic energy
@@ -54,25 +69,44 @@ fn frictional_impacts_never_gain_kinetic_energy() {
                     let th = theta.to_radians();
                     let mut sim = SimulationBuilder::new(s.mats.clone())
                         .time_step(TimeStep::Fixed(2e-8))
-                        .wall(Wall::fixed("floor", Plane::new(DVec3::ZERO, DVec3::Z), s.wall))
+                        .wall(Wall::fixed(
+                            "floor",
+                            Plane::new(DVec3::ZERO, DVec3::Z),
+                            s.wall,
+                        ))
                         .particle(ParticleSpec {
                             velocity: DVec3::new(2.0 * th.sin(), 0.0, -2.0 * th.cos()),
                             angular_velocity: DVec3::new(0.0, spin, 0.0),
-                            ..ParticleSpec::at_rest(s.particle, r, DVec3::new(0.0, 0.0, r * (1.0 + 1e-9)))
+                            ..ParticleSpec::at_rest(
+                                s.particle,
+                                r,
+                                DVec3::new(0.0, 0.0, r * (1.0 + 1e-9)),
+                            )
                         })
                         .build()
                         .unwrap();
                     let ke0 = sim.diagnostics().kinetic();
                     run_impact(&mut sim, |s| r - state(s, 0).0.z, 10_000_000);
                     let ke1 = sim.diagnostics().kinetic();
-                    assert!(ke1 <= ke0 * (1.0 + 1e-9), "e {e} μ {mu} θ {theta} ω {spin}: KE {ke0} → {ke1}");
+                    assert!(
+                        ke1 <= ke0 * (1.0 + 1e-9),
+                        "e {e} μ {mu} θ {theta} ω {spin}: KE {ke0} → {ke1}"
+                    );
                 }
             }
         }
     }
 }
 
-fn resting_sphere(s: &Setup, law: ContactLaw, r: f64, v: DVec3, w: DVec3, floor: Plane, dt: f64) -> Simulation {
+fn resting_sphere(
+    s: &Setup,
+    law: ContactLaw,
+    r: f64,
+    v: DVec3,
+    w: DVec3,
+    floor: Plane,
+    dt: f64,
+) -> Simulation {
     let m = s.mats.get(s.particle).unwrap();
     let mass = m.density * 4.0 / 3.0 * PI * r.powi(3);
     let e_star = m.youngs_modulus / (1.0 - m.poisson * m.poisson);
@@ -83,7 +117,11 @@ fn resting_sphere(s: &Setup, law: ContactLaw, r: f64, v: DVec3, w: DVec3, floor:
         .gravity(DVec3::new(0.0, 0.0, -G))
         .time_step(TimeStep::Fixed(dt))
         .wall(Wall::fixed("floor", floor, s.wall))
-        .particle(ParticleSpec { velocity: v, angular_velocity: w, ..ParticleSpec::at_rest(s.particle, r, pos) })
+        .particle(ParticleSpec {
+            velocity: v,
+            angular_velocity: w,
+            ..ParticleSpec::at_rest(s.particle, r, pos)
+        })
         .build()
         .unwrap()
 }
@@ -96,8 +134,16 @@ fn resting_overlap_matches_hertz() {
     let mut sim = SimulationBuilder::new(s.mats.clone())
         .gravity(DVec3::new(0.0, 0.0, -G))
         .time_step(TimeStep::Fixed(2e-6))
-        .wall(Wall::fixed("floor", Plane::new(DVec3::ZERO, DVec3::Z), s.wall))
-        .particle(ParticleSpec::at_rest(s.particle, r, DVec3::new(0.0, 0.0, r)))
+        .wall(Wall::fixed(
+            "floor",
+            Plane::new(DVec3::ZERO, DVec3::Z),
+            s.wall,
+        ))
+        .particle(ParticleSpec::at_rest(
+            s.particle,
+            r,
+            DVec3::new(0.0, 0.0, r),
+        ))
         .build()
         .unwrap();
     sim.run(100_000).unwrap();
@@ -108,7 +154,11 @@ fn resting_overlap_matches_hertz() {
     let d = r - state(&sim, 0).0.z;
     assert!(rel(d, d_eq) < 1e-6, "δ {d:e} vs {d_eq:e}");
     let w = sim.wall_wrench(0);
-    assert!(rel(-w.force.z, mass * G) < 1e-9, "wall carries the weight: {}", w.force.z);
+    assert!(
+        rel(-w.force.z, mass * G) < 1e-9,
+        "wall carries the weight: {}",
+        w.force.z
+    );
 }
 
 /// Sliding from u0 without spin: rolling starts at u = 5u0/7 after t = 2u0/(7μg).
@@ -116,7 +166,15 @@ fn resting_overlap_matches_hertz() {
 fn sliding_sphere_ends_rolling_at_five_sevenths() {
     let (mu, u0, r) = (0.3, 1.0, 5e-3);
     let s = setup(steel(), interaction(0.5, mu, 0.0, 0.0));
-    let mut sim = resting_sphere(&s, ContactLaw::default(), r, DVec3::X * u0, DVec3::ZERO, Plane::new(DVec3::ZERO, DVec3::Z), 2e-7);
+    let mut sim = resting_sphere(
+        &s,
+        ContactLaw::default(),
+        r,
+        DVec3::X * u0,
+        DVec3::ZERO,
+        Plane::new(DVec3::ZERO, DVec3::Z),
+        2e-7,
+    );
     let t_roll = 2.0 * u0 / (7.0 * mu * G);
     let mut t_stick = None;
     while sim.time() < 2.0 * t_roll {
@@ -127,7 +185,12 @@ fn sliding_sphere_ends_rolling_at_five_sevenths() {
         }
     }
     let (_, v, w) = state(&sim, 0);
-    assert!(rel(v.x, 5.0 * u0 / 7.0) < 1e-3, "u = {} vs {}", v.x, 5.0 * u0 / 7.0);
+    assert!(
+        rel(v.x, 5.0 * u0 / 7.0) < 1e-3,
+        "u = {} vs {}",
+        v.x,
+        5.0 * u0 / 7.0
+    );
     assert!(rel(r * w.y, v.x) < 1e-3, "rolling without slip");
     let t = t_stick.expect("slip ends");
     assert!(rel(t, t_roll) < 0.01, "slip ends at {t} vs {t_roll}");
@@ -139,7 +202,15 @@ fn sliding_sphere_ends_rolling_at_five_sevenths() {
 fn spin_down_is_linear_then_rests_without_chatter() {
     let (mu_r, w0, r) = (0.1, 20.0, 5e-3);
     let s = setup(steel(), interaction(0.5, 0.0, mu_r, 0.0));
-    let mut sim = resting_sphere(&s, ContactLaw::default(), r, DVec3::ZERO, DVec3::new(w0, 0.0, 0.0), Plane::new(DVec3::ZERO, DVec3::Z), 1e-6);
+    let mut sim = resting_sphere(
+        &s,
+        ContactLaw::default(),
+        r,
+        DVec3::ZERO,
+        DVec3::new(w0, 0.0, 0.0),
+        Plane::new(DVec3::ZERO, DVec3::Z),
+        1e-6,
+    );
     let rate = 5.0 * mu_r * G / (2.0 * r);
     let t_stop = w0 / rate;
     while sim.time() < 0.5 * t_stop {
@@ -153,7 +224,11 @@ fn spin_down_is_linear_then_rests_without_chatter() {
     }
     for _ in 0..2000 {
         sim.step().unwrap();
-        assert!(state(&sim, 0).2.length() < 1e-12, "chatter: ω = {}", state(&sim, 0).2);
+        assert!(
+            state(&sim, 0).2.length() < 1e-12,
+            "chatter: ω = {}",
+            state(&sim, 0).2
+        );
     }
 }
 
@@ -162,13 +237,25 @@ fn spin_down_is_linear_then_rests_without_chatter() {
 fn rolling_sphere_decelerates_at_five_sevenths_mu_r_g() {
     let (mu_r, v0, r) = (0.05, 0.5, 5e-3);
     let s = setup(steel(), interaction(0.5, 0.5, mu_r, 0.0));
-    let mut sim = resting_sphere(&s, ContactLaw::default(), r, DVec3::X * v0, DVec3::new(0.0, v0 / r, 0.0), Plane::new(DVec3::ZERO, DVec3::Z), 1e-6);
+    let mut sim = resting_sphere(
+        &s,
+        ContactLaw::default(),
+        r,
+        DVec3::X * v0,
+        DVec3::new(0.0, v0 / r, 0.0),
+        Plane::new(DVec3::ZERO, DVec3::Z),
+        1e-6,
+    );
     sim.run(2000).unwrap(); // let the contact settle
     let (t1, v1) = (sim.time(), state(&sim, 0).1.x);
     sim.run(100_000).unwrap();
     let (t2, v2) = (sim.time(), state(&sim, 0).1.x);
     let a = (v1 - v2) / (t2 - t1);
-    assert!(rel(a, 5.0 / 7.0 * mu_r * G) < 2e-3, "deceleration {a} vs {}", 5.0 / 7.0 * mu_r * G);
+    assert!(
+        rel(a, 5.0 / 7.0 * mu_r * G) < 2e-3,
+        "deceleration {a} vs {}",
+        5.0 / 7.0 * mu_r * G
+    );
 }
 
 /// A sphere on an incline stays at rest iff μ_r ≥ tan θ (constant-torque model, lever R).
@@ -179,18 +266,38 @@ fn incline_holds_iff_rolling_friction_exceeds_slope() {
     for (tan, holds) in [(0.8 * mu_r, true), (1.2 * mu_r, false)] {
         let th = f64::atan(tan);
         let normal = DVec3::new(-th.sin(), 0.0, th.cos());
-        let mut sim = resting_sphere(&s, ContactLaw::default(), r, DVec3::ZERO, DVec3::ZERO, Plane::new(DVec3::ZERO, normal), 1e-6);
+        let mut sim = resting_sphere(
+            &s,
+            ContactLaw::default(),
+            r,
+            DVec3::ZERO,
+            DVec3::ZERO,
+            Plane::new(DVec3::ZERO, normal),
+            1e-6,
+        );
         let x0 = state(&sim, 0).0;
         sim.run(50_000).unwrap();
         let (x, v, _) = state(&sim, 0);
         if holds {
-            assert!(v.length() < 1e-6, "tan θ = {tan}: must hold, v = {}", v.length());
-            assert!((x - x0).length() < 1e-6, "tan θ = {tan}: crept {:e} m", (x - x0).length());
+            assert!(
+                v.length() < 1e-6,
+                "tan θ = {tan}: must hold, v = {}",
+                v.length()
+            );
+            assert!(
+                (x - x0).length() < 1e-6,
+                "tan θ = {tan}: crept {:e} m",
+                (x - x0).length()
+            );
         } else {
             // rolls down at (5/7) g (sin θ − μ_r cos θ)
             let a = 5.0 / 7.0 * G * (th.sin() - mu_r * th.cos());
             let expect = a * sim.time();
-            assert!(rel(v.length(), expect) < 0.02, "tan θ = {tan}: v {} vs {expect}", v.length());
+            assert!(
+                rel(v.length(), expect) < 0.02,
+                "tan θ = {tan}: v {} vs {expect}",
+                v.length()
+            );
         }
     }
 }

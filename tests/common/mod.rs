@@ -30,12 +30,22 @@ pub fn setup(material: Material, inter: Interaction) -> Setup {
     let wall = mats.add("rigid wall", Material::rigid(0.25)).unwrap();
     mats.set_interaction(particle, particle, inter).unwrap();
     mats.set_interaction(particle, wall, inter).unwrap();
-    mats.set_interaction(wall, wall, Interaction::elastic()).unwrap();
-    Setup { mats, particle, wall }
+    mats.set_interaction(wall, wall, Interaction::elastic())
+        .unwrap();
+    Setup {
+        mats,
+        particle,
+        wall,
+    }
 }
 
 pub fn interaction(e: f64, mu: f64, mu_r: f64, gamma: f64) -> Interaction {
-    Interaction { restitution: e, static_friction: mu, rolling_friction: mu_r, surface_energy: gamma }
+    Interaction {
+        restitution: e,
+        static_friction: mu,
+        rolling_friction: mu_r,
+        surface_energy: gamma,
+    }
 }
 
 /// Result of one impact, recorded step by step.
@@ -50,7 +60,11 @@ pub struct Impact {
 
 /// Runs until a contact of particle 0 has begun and ended (its force went non-zero, then zero),
 /// recording overlap with `overlap(sim)`; `max_steps` bounds the run.
-pub fn run_impact(sim: &mut Simulation, overlap: impl Fn(&Simulation) -> f64, max_steps: u64) -> Impact {
+pub fn run_impact(
+    sim: &mut Simulation,
+    overlap: impl Fn(&Simulation) -> f64,
+    max_steps: u64,
+) -> Impact {
     let mut imp = Impact::default();
     let mut started = false;
     let mut t_start = 0.0;
@@ -95,14 +109,26 @@ impl Rng {
 }
 
 /// A jittered simple-cubic lattice of `nx × ny × nz` particles of radius R ∈ [r_lo, r_hi].
-pub fn lattice(mat: MaterialId, n: [usize; 3], spacing: f64, origin: DVec3, r: (f64, f64), seed: u64) -> Vec<ParticleSpec> {
+pub fn lattice(
+    mat: MaterialId,
+    n: [usize; 3],
+    spacing: f64,
+    origin: DVec3,
+    r: (f64, f64),
+    seed: u64,
+) -> Vec<ParticleSpec> {
     let mut rng = Rng(seed);
     let mut out = Vec::new();
     for k in 0..n[2] {
         for j in 0..n[1] {
             for i in 0..n[0] {
                 let radius = rng.uniform(r.0, r.1);
-                let jitter = DVec3::new(rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)) * 0.03 * spacing;
+                let jitter = DVec3::new(
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                ) * 0.03
+                    * spacing;
                 let x = origin + DVec3::new(i as f64, j as f64, k as f64) * spacing + jitter;
                 out.push(ParticleSpec::at_rest(mat, radius, x));
             }

@@ -84,7 +84,11 @@ pub enum InstabilityCause {
 impl fmt::Display for DemError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            DemError::InvalidParameter { what, value, reason } => {
+            DemError::InvalidParameter {
+                what,
+                value,
+                reason,
+            } => {
                 write!(f, "{what} = {value}: {reason}")
             }
             DemError::MissingInteraction { a, b } => write!(
@@ -95,7 +99,9 @@ impl fmt::Display for DemError {
             DemError::UnknownIndex { what, index, len } => {
                 write!(f, "{what} {index} does not exist (there are {len})")
             }
-            DemError::TimeStep { step, reason } => write!(f, "time step {step:e} s refused: {reason}"),
+            DemError::TimeStep { step, reason } => {
+                write!(f, "time step {step:e} s refused: {reason}")
+            }
             DemError::Unstable(i) => write!(f, "{i}"),
         }
     }

@@ -48,7 +48,10 @@ mod step;
 pub mod timestep;
 pub mod wall;
 
-pub use contact::{ContactHistory, ContactLaw, FrictionCap, JkrLifecycle, RollingModel, SlipSpring, TangentialModel};
+pub use contact::{
+    ContactHistory, ContactLaw, FrictionCap, JkrLifecycle, RollingModel, SlipSpring,
+    TangentialModel,
+};
 pub use error::{DemError, DemResult, Instability, InstabilityCause};
 pub use material::{Interaction, Material, MaterialId, MaterialSet, PairParams};
 pub use particles::{ParticleSpec, Particles};

@@ -28,7 +28,11 @@ pub struct Material {
 impl Material {
     /// A material from density, Young's modulus and Poisson ratio, validated.
     pub fn new(density: f64, youngs_modulus: f64, poisson: f64) -> DemResult<Self> {
-        let m = Material { density, youngs_modulus, poisson };
+        let m = Material {
+            density,
+            youngs_modulus,
+            poisson,
+        };
         m.validate("material")?;
         Ok(m)
     }
@@ -40,7 +44,11 @@ impl Material {
 
     /// A rigid material (E = ∞) for walls: the wall side contributes nothing to 1/E*, 1/G*.
     pub fn rigid(poisson: f64) -> Self {
-        Material { density: f64::INFINITY, youngs_modulus: f64::INFINITY, poisson }
+        Material {
+            density: f64::INFINITY,
+            youngs_modulus: f64::INFINITY,
+            poisson,
+        }
     }
 
     /// Shear modulus G = E / (2(1+ν)).
@@ -56,7 +64,11 @@ impl Material {
             reason: reason.to_string(),
         };
         if self.density.is_nan() || self.density <= 0.0 {
-            return Err(bad("density", self.density, "density must be positive (kg/m³)"));
+            return Err(bad(
+                "density",
+                self.density,
+                "density must be positive (kg/m³)",
+            ));
         }
         if self.youngs_modulus.is_nan() || self.youngs_modulus <= 0.0 {
             return Err(bad(
@@ -93,7 +105,12 @@ pub struct Interaction {
 impl Interaction {
     /// A frictionless, elastic, non-cohesive interaction.
     pub fn elastic() -> Self {
-        Interaction { restitution: 1.0, static_friction: 0.0, rolling_friction: 0.0, surface_energy: 0.0 }
+        Interaction {
+            restitution: 1.0,
+            static_friction: 0.0,
+            rolling_friction: 0.0,
+            surface_energy: 0.0,
+        }
     }
 
     /// Checks that the values are physically possible.
@@ -111,13 +128,25 @@ impl Interaction {
             ));
         }
         if !(self.static_friction >= 0.0 && self.static_friction.is_finite()) {
-            return Err(bad("static_friction", self.static_friction, "friction must be finite and ≥ 0"));
+            return Err(bad(
+                "static_friction",
+                self.static_friction,
+                "friction must be finite and ≥ 0",
+            ));
         }
         if !(self.rolling_friction >= 0.0 && self.rolling_friction.is_finite()) {
-            return Err(bad("rolling_friction", self.rolling_friction, "rolling friction must be finite and ≥ 0"));
+            return Err(bad(
+                "rolling_friction",
+                self.rolling_friction,
+                "rolling friction must be finite and ≥ 0",
+            ));
         }
         if !(self.surface_energy >= 0.0 && self.surface_energy.is_finite()) {
-            return Err(bad("surface_energy", self.surface_energy, "surface energy must be finite and ≥ 0 (J/m²)"));
+            return Err(bad(
+                "surface_energy",
+                self.surface_energy,
+                "surface energy must be finite and ≥ 0 (J/m²)",
+            ));
         }
         Ok(())
     }
@@ -125,7 +154,8 @@ impl Interaction {
 
 /// Effective Young's modulus E* of two materials (contact-model.md §1.1).
 pub fn effective_youngs(a: &Material, b: &Material) -> f64 {
-    1.0 / ((1.0 - a.poisson * a.poisson) / a.youngs_modulus + (1.0 - b.poisson * b.poisson) / b.youngs_modulus)
+    1.0 / ((1.0 - a.poisson * a.poisson) / a.youngs_modulus
+        + (1.0 - b.poisson * b.poisson) / b.youngs_modulus)
 }
 
 /// Effective shear modulus G* of two materials (contact-model.md §1.1).
@@ -228,14 +258,26 @@ impl MaterialSet {
     }
 
     /// Defines (or replaces) the interaction between two materials (unordered).
-    pub fn set_interaction(&mut self, a: MaterialId, b: MaterialId, inter: Interaction) -> DemResult<()> {
+    pub fn set_interaction(
+        &mut self,
+        a: MaterialId,
+        b: MaterialId,
+        inter: Interaction,
+    ) -> DemResult<()> {
         let n = self.materials.len();
         for id in [a, b] {
             if id.0 as usize >= n {
-                return Err(DemError::UnknownIndex { what: "material", index: id.0 as usize, len: n });
+                return Err(DemError::UnknownIndex {
+                    what: "material",
+                    index: id.0 as usize,
+                    len: n,
+                });
             }
         }
-        inter.validate(&format!("interaction ({}, {})", self.names[a.0 as usize], self.names[b.0 as usize]))?;
+        inter.validate(&format!(
+            "interaction ({}, {})",
+            self.names[a.0 as usize], self.names[b.0 as usize]
+        ))?;
         self.interactions[a.0 as usize * n + b.0 as usize] = Some(inter);
         self.interactions[b.0 as usize * n + a.0 as usize] = Some(inter);
         Ok(())
@@ -264,7 +306,10 @@ impl MaterialSet {
     /// The interaction between two materials, if defined.
     pub fn interaction(&self, a: MaterialId, b: MaterialId) -> Option<Interaction> {
         let n = self.materials.len();
-        self.interactions.get(a.0 as usize * n + b.0 as usize).copied().flatten()
+        self.interactions
+            .get(a.0 as usize * n + b.0 as usize)
+            .copied()
+            .flatten()
     }
 
     /// Mixes every pair into a table; `used[k]` says whether material k is in use, and every pair of
@@ -276,10 +321,19 @@ impl MaterialSet {
             for b in 0..n {
                 match self.interactions[a * n + b] {
                     Some(inter) => {
-                        params[a * n + b] = Some(PairParams::mix(&self.materials[a], &self.materials[b], &inter))
+                        params[a * n + b] = Some(PairParams::mix(
+                            &self.materials[a],
+                            &self.materials[b],
+                            &inter,
+                        ))
                     }
-                    None if used.get(a).copied().unwrap_or(false) && used.get(b).copied().unwrap_or(false) => {
-                        return Err(DemError::MissingInteraction { a: a.min(b), b: a.max(b) })
+                    None if used.get(a).copied().unwrap_or(false)
+                        && used.get(b).copied().unwrap_or(false) =>
+                    {
+                        return Err(DemError::MissingInteraction {
+                            a: a.min(b),
+                            b: a.max(b),
+                        })
                     }
                     None => {}
                 }
@@ -287,7 +341,13 @@ impl MaterialSet {
         }
         let filled = params
             .into_iter()
-            .map(|p| p.unwrap_or(PairParams::mix(&Material::rigid(0.0), &Material::rigid(0.0), &Interaction::elastic())))
+            .map(|p| {
+                p.unwrap_or(PairParams::mix(
+                    &Material::rigid(0.0),
+                    &Material::rigid(0.0),
+                    &Interaction::elastic(),
+                ))
+            })
             .collect();
         Ok(PairTable { n, params: filled })
     }
@@ -363,8 +423,13 @@ mod tests {
         let e = Material::new(2650.0, 2.6e7, 0.5).unwrap_err();
         assert!(e.to_string().contains("Poisson"), "{e}");
         let mut set = MaterialSet::new();
-        let a = set.add("soil", Material::new(2650.0, 2.6e7, 0.3).unwrap()).unwrap();
-        let bad = Interaction { restitution: 0.0, ..Interaction::elastic() };
+        let a = set
+            .add("soil", Material::new(2650.0, 2.6e7, 0.3).unwrap())
+            .unwrap();
+        let bad = Interaction {
+            restitution: 0.0,
+            ..Interaction::elastic()
+        };
         let e = set.set_interaction(a, a, bad).unwrap_err();
         assert!(e.to_string().contains("restitution"), "{e}");
     }
@@ -372,10 +437,17 @@ mod tests {
     #[test]
     fn missing_interaction_is_an_error() {
         let mut set = MaterialSet::new();
-        let a = set.add("a", Material::new(1000.0, 1e7, 0.3).unwrap()).unwrap();
-        let b = set.add("b", Material::new(1000.0, 1e7, 0.3).unwrap()).unwrap();
+        let a = set
+            .add("a", Material::new(1000.0, 1e7, 0.3).unwrap())
+            .unwrap();
+        let b = set
+            .add("b", Material::new(1000.0, 1e7, 0.3).unwrap())
+            .unwrap();
         set.set_interaction(a, a, Interaction::elastic()).unwrap();
-        assert!(matches!(set.mix(&[true, true]), Err(DemError::MissingInteraction { a: 0, b: 1 })));
+        assert!(matches!(
+            set.mix(&[true, true]),
+            Err(DemError::MissingInteraction { a: 0, b: 1 })
+        ));
         set.set_interaction(a, b, Interaction::elastic()).unwrap();
         set.set_interaction(b, b, Interaction::elastic()).unwrap();
         assert!(set.mix(&[true, true]).is_ok());

@@ -184,7 +184,12 @@ const HALF_STENCIL: [[i64; 3]; 13] = [
 impl Neighbours {
     /// Empty structures with this skin and these JKR reaches.
     pub fn new(skin: f64, gap_pair: f64, gap_wall: f64) -> Self {
-        Neighbours { skin, gap_pair, gap_wall, ..Default::default() }
+        Neighbours {
+            skin,
+            gap_pair,
+            gap_wall,
+            ..Default::default()
+        }
     }
 
     /// Largest displacement² since the last rebuild that keeps the list valid.
@@ -200,8 +205,15 @@ impl Neighbours {
         std::mem::swap(&mut self.pairs, &mut self.old_pairs);
         std::mem::swap(&mut self.walls, &mut self.old_walls);
         if n == 0 {
-            self.pairs = PairList { row_start: vec![0], second_start: vec![0], ..Default::default() };
-            self.walls = WallContactList { start: vec![0], ..Default::default() };
+            self.pairs = PairList {
+                row_start: vec![0],
+                second_start: vec![0],
+                ..Default::default()
+            };
+            self.walls = WallContactList {
+                start: vec![0],
+                ..Default::default()
+            };
             self.x_ref.clear();
             return;
         }
@@ -209,8 +221,16 @@ impl Neighbours {
         let (lo, hi) = p
             .position
             .par_chunks(ROW_CHUNK)
-            .map(|c| c.iter().fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(a, b), &x| (a.min(x), b.max(x))))
-            .reduce(|| (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(a, b), (c, d)| (a.min(c), b.max(d)));
+            .map(|c| {
+                c.iter().fold(
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                    |(a, b), &x| (a.min(x), b.max(x)),
+                )
+            })
+            .reduce(
+                || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(a, b), (c, d)| (a.min(c), b.max(d)),
+            );
         let reach = 2.0 * r_max + self.gap_pair + self.skin;
         let ext = (hi - lo).max(DVec3::splat(reach));
         let mut h = reach;
@@ -224,12 +244,20 @@ impl Neighbours {
         }
         self.cell_size = h;
         let dims_f = (ext / h).floor() + DVec3::ONE;
-        let grid = Grid { origin: lo, inv_h: 1.0 / h, dims: [dims_f.x as usize, dims_f.y as usize, dims_f.z as usize] };
+        let grid = Grid {
+            origin: lo,
+            inv_h: 1.0 / h,
+            dims: [dims_f.x as usize, dims_f.y as usize, dims_f.z as usize],
+        };
 
         // Counting sort by cell (stable), then reorder every particle array.
         let nc = grid.cells();
         self.cell_of.clear();
-        self.cell_of.extend(p.position.iter().map(|&x| grid.linear(grid.coords(x)) as u32));
+        self.cell_of.extend(
+            p.position
+                .iter()
+                .map(|&x| grid.linear(grid.coords(x)) as u32),
+        );
         self.cell_start.clear();
         self.cell_start.resize(nc + 1, 0);
         for &c in &self.cell_of {
@@ -289,7 +317,13 @@ impl Neighbours {
             scan(i + 1, cell_start[c + 1] as usize);
             for o in HALF_STENCIL {
                 let (x, y, z) = (cx as i64 + o[0], cy as i64 + o[1], cz as i64 + o[2]);
-                if x < 0 || y < 0 || z < 0 || x >= grid.dims[0] as i64 || y >= grid.dims[1] as i64 || z >= grid.dims[2] as i64 {
+                if x < 0
+                    || y < 0
+                    || z < 0
+                    || x >= grid.dims[0] as i64
+                    || y >= grid.dims[1] as i64
+                    || z >= grid.dims[2] as i64
+                {
                     continue;
                 }
                 let cc = grid.linear([x as usize, y as usize, z as usize]);
@@ -300,13 +334,16 @@ impl Neighbours {
         let pl = &mut self.pairs;
         pl.row_start.clear();
         pl.row_start.resize(n + 1, 0);
-        pl.row_start[1..].par_chunks_mut(ROW_CHUNK).enumerate().for_each(|(ch, rows)| {
-            for (k, slot) in rows.iter_mut().enumerate() {
-                let mut count = 0u32;
-                visit(ch * ROW_CHUNK + k, &mut |_| count += 1);
-                *slot = count;
-            }
-        });
+        pl.row_start[1..]
+            .par_chunks_mut(ROW_CHUNK)
+            .enumerate()
+            .for_each(|(ch, rows)| {
+                for (k, slot) in rows.iter_mut().enumerate() {
+                    let mut count = 0u32;
+                    visit(ch * ROW_CHUNK + k, &mut |_| count += 1);
+                    *slot = count;
+                }
+            });
         for i in 0..n {
             pl.row_start[i + 1] += pl.row_start[i];
         }
@@ -325,7 +362,8 @@ impl Neighbours {
         let row_start = &pl.row_start;
         let mut tasks = Vec::with_capacity(n / ROW_CHUNK + 1);
         {
-            let (mut f, mut s, mut h) = (&mut pl.first[..], &mut pl.second[..], &mut pl.history[..]);
+            let (mut f, mut s, mut h) =
+                (&mut pl.first[..], &mut pl.second[..], &mut pl.history[..]);
             for ch in 0..n.div_ceil(ROW_CHUNK) {
                 let r0 = ch * ROW_CHUNK;
                 let r1 = ((ch + 1) * ROW_CHUNK).min(n);
@@ -350,7 +388,8 @@ impl Neighbours {
                         let (oi, oj) = (perm[i], perm[j as usize]);
                         let (a, b) = (oi.min(oj) as usize, oi.max(oj));
                         if a + 1 < old.row_start.len() {
-                            let (lo, hi) = (old.row_start[a] as usize, old.row_start[a + 1] as usize);
+                            let (lo, hi) =
+                                (old.row_start[a] as usize, old.row_start[a + 1] as usize);
                             if let Some(q) = old.second[lo..hi].iter().position(|&x| x == b) {
                                 let mut hist = old.history[lo + q];
                                 if oi > oj {
@@ -404,19 +443,23 @@ impl Neighbours {
             wl.out.clear();
             return;
         }
-        wl.start[1..].par_chunks_mut(ROW_CHUNK).enumerate().for_each(|(ch, rows)| {
-            let mut buf = Vec::with_capacity(16);
-            for (k, slot) in rows.iter_mut().enumerate() {
-                let i = ch * ROW_CHUNK + k;
-                let mut count = 0;
-                for w in walls {
-                    buf.clear();
-                    w.shape.candidates(p.position[i], p.radius[i] + extra, &mut buf);
-                    count += buf.len() as u32;
+        wl.start[1..]
+            .par_chunks_mut(ROW_CHUNK)
+            .enumerate()
+            .for_each(|(ch, rows)| {
+                let mut buf = Vec::with_capacity(16);
+                for (k, slot) in rows.iter_mut().enumerate() {
+                    let i = ch * ROW_CHUNK + k;
+                    let mut count = 0;
+                    for w in walls {
+                        buf.clear();
+                        w.shape
+                            .candidates(p.position[i], p.radius[i] + extra, &mut buf);
+                        count += buf.len() as u32;
+                    }
+                    *slot = count;
                 }
-                *slot = count;
-            }
-        });
+            });
         for i in 0..n {
             wl.start[i + 1] += wl.start[i];
         }
@@ -436,7 +479,12 @@ impl Neighbours {
         let start = &wl.start;
         let mut tasks = Vec::with_capacity(n / ROW_CHUNK + 1);
         {
-            let (mut pa, mut wa, mut fa, mut ha) = (&mut wl.particle[..], &mut wl.wall[..], &mut wl.feature[..], &mut wl.history[..]);
+            let (mut pa, mut wa, mut fa, mut ha) = (
+                &mut wl.particle[..],
+                &mut wl.wall[..],
+                &mut wl.feature[..],
+                &mut wl.history[..],
+            );
             for ch in 0..n.div_ceil(ROW_CHUNK) {
                 let r0 = ch * ROW_CHUNK;
                 let r1 = ((ch + 1) * ROW_CHUNK).min(n);
@@ -456,11 +504,12 @@ impl Neighbours {
         tasks.into_par_iter().for_each(|(r0, r1, pa, wa, fa, ha)| {
             let mut buf = Vec::with_capacity(16);
             let mut k = 0;
-            for i in r0..r1 {
-                let oi = perm[i] as usize;
+            for (i, &old_index) in perm.iter().enumerate().take(r1).skip(r0) {
+                let oi = old_index as usize;
                 for (wi, w) in walls.iter().enumerate() {
                     buf.clear();
-                    w.shape.candidates(p.position[i], p.radius[i] + extra, &mut buf);
+                    w.shape
+                        .candidates(p.position[i], p.radius[i] + extra, &mut buf);
                     for &feat in &buf {
                         pa[k] = i as u32;
                         wa[k] = wi as u16;
@@ -483,9 +532,19 @@ impl Neighbours {
     /// Bytes held per particle by the neighbour structures at their current size.
     pub fn bytes(&self) -> usize {
         use std::mem::size_of;
-        let pair = 2 * size_of::<u32>() + size_of::<ContactHistory>() + size_of::<PairOutput>() + size_of::<u32>();
-        let wall = size_of::<u32>() + size_of::<u16>() + size_of::<u32>() + size_of::<ContactHistory>() + size_of::<WallOutput>();
-        let per_particle = 3 * size_of::<u32>() + size_of::<DVec3>() + 2 * size_of::<u32>() + Particles::bytes_per_particle();
+        let pair = 2 * size_of::<u32>()
+            + size_of::<ContactHistory>()
+            + size_of::<PairOutput>()
+            + size_of::<u32>();
+        let wall = size_of::<u32>()
+            + size_of::<u16>()
+            + size_of::<u32>()
+            + size_of::<ContactHistory>()
+            + size_of::<WallOutput>();
+        let per_particle = 3 * size_of::<u32>()
+            + size_of::<DVec3>()
+            + 2 * size_of::<u32>()
+            + Particles::bytes_per_particle();
         let cur = 2 * (self.pairs.len() * pair + self.walls.len() * wall); // current + old buffers
         cur + self.x_ref.len() * per_particle + self.cell_start.len() * 4
     }

@@ -3,8 +3,8 @@
 //! The engine reorders these arrays spatially at neighbour rebuilds; `id` is the stable identity a
 //! particle keeps for life (scene order), and every output is keyed by it.
 
-use crate::material::{MaterialId, MaterialSet};
 use crate::error::{DemError, DemResult};
+use crate::material::{MaterialId, MaterialSet};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -26,7 +26,13 @@ pub struct ParticleSpec {
 impl ParticleSpec {
     /// A particle at rest.
     pub fn at_rest(material: MaterialId, radius: f64, position: DVec3) -> Self {
-        ParticleSpec { material, radius, position, velocity: DVec3::ZERO, angular_velocity: DVec3::ZERO }
+        ParticleSpec {
+            material,
+            radius,
+            position,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+        }
     }
 }
 
@@ -80,12 +86,24 @@ impl Particles {
             reason: reason.into(),
         };
         if !(spec.radius > 0.0 && spec.radius.is_finite()) {
-            return Err(bad("radius", spec.radius, "radius must be positive and finite (m)"));
+            return Err(bad(
+                "radius",
+                spec.radius,
+                "radius must be positive and finite (m)",
+            ));
         }
         if !mat.density.is_finite() {
-            return Err(bad("density", mat.density, "a particle cannot be made of a rigid (infinite-density) material"));
+            return Err(bad(
+                "density",
+                mat.density,
+                "a particle cannot be made of a rigid (infinite-density) material",
+            ));
         }
-        for (name, v) in [("position", spec.position), ("velocity", spec.velocity), ("angular_velocity", spec.angular_velocity)] {
+        for (name, v) in [
+            ("position", spec.position),
+            ("velocity", spec.velocity),
+            ("angular_velocity", spec.angular_velocity),
+        ] {
             if !v.is_finite() {
                 return Err(bad(name, f64::NAN, "must be finite"));
             }
@@ -97,7 +115,8 @@ impl Particles {
         self.angular_velocity.push(spec.angular_velocity);
         self.radius.push(spec.radius);
         self.inv_mass.push(1.0 / mass);
-        self.inv_inertia.push(1.0 / (0.4 * mass * spec.radius * spec.radius));
+        self.inv_inertia
+            .push(1.0 / (0.4 * mass * spec.radius * spec.radius));
         self.material.push(spec.material.0);
         self.force.push(DVec3::ZERO);
         self.torque.push(DVec3::ZERO);
@@ -140,7 +159,11 @@ impl Particles {
         apply(&mut self.id, &mut scratch.id, perm);
         apply(&mut self.position, &mut scratch.position, perm);
         apply(&mut self.velocity, &mut scratch.velocity, perm);
-        apply(&mut self.angular_velocity, &mut scratch.angular_velocity, perm);
+        apply(
+            &mut self.angular_velocity,
+            &mut scratch.angular_velocity,
+            perm,
+        );
         apply(&mut self.radius, &mut scratch.radius, perm);
         apply(&mut self.inv_mass, &mut scratch.inv_mass, perm);
         apply(&mut self.inv_inertia, &mut scratch.inv_inertia, perm);

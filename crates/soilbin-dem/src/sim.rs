@@ -164,41 +164,81 @@ impl SimulationBuilder {
         }
         for w in &self.walls {
             if w.material.0 as usize >= nm {
-                return Err(DemError::UnknownIndex { what: "wall material", index: w.material.0 as usize, len: nm });
+                return Err(DemError::UnknownIndex {
+                    what: "wall material",
+                    index: w.material.0 as usize,
+                    len: nm,
+                });
             }
             used[w.material.0 as usize] = true;
         }
         if self.walls.len() > u16::MAX as usize {
-            return Err(DemError::InvalidParameter { what: "wall count".into(), value: self.walls.len() as f64, reason: "at most 65535 walls".into() });
+            return Err(DemError::InvalidParameter {
+                what: "wall count".into(),
+                value: self.walls.len() as f64,
+                reason: "at most 65535 walls".into(),
+            });
         }
         let table = self.materials.mix(&used)?;
         if let RollingModelCheck::Bad(reason) = check_law(&self.law) {
-            return Err(DemError::InvalidParameter { what: "contact law".into(), value: f64::NAN, reason });
+            return Err(DemError::InvalidParameter {
+                what: "contact law".into(),
+                value: f64::NAN,
+                reason,
+            });
         }
-        if !(self.overlap_bound > 0.0) {
-            return Err(DemError::InvalidParameter { what: "overlap_bound".into(), value: self.overlap_bound, reason: "must be positive".into() });
+        if self.overlap_bound.is_nan() || self.overlap_bound <= 0.0 {
+            return Err(DemError::InvalidParameter {
+                what: "overlap_bound".into(),
+                value: self.overlap_bound,
+                reason: "must be positive".into(),
+            });
         }
         if !self.gravity.is_finite() {
-            return Err(DemError::InvalidParameter { what: "gravity".into(), value: f64::NAN, reason: "must be finite".into() });
+            return Err(DemError::InvalidParameter {
+                what: "gravity".into(),
+                value: f64::NAN,
+                reason: "must be finite".into(),
+            });
         }
 
         // Time step: the smallest Rayleigh time and Hertz contact time over the particles.
         let (mut t_r, mut t_c) = (f64::INFINITY, f64::INFINITY);
         let mut r_max: f64 = 0.0;
         for i in 0..particles.len() {
-            let m = self.materials.get(crate::MaterialId(particles.material[i])).copied().unwrap_or(crate::Material::rigid(0.0));
+            let m = self
+                .materials
+                .get(crate::MaterialId(particles.material[i]))
+                .copied()
+                .unwrap_or(crate::Material::rigid(0.0));
             let r = particles.radius[i];
             r_max = r_max.max(r);
-            t_r = t_r.min(timestep::rayleigh_time(r, m.density, m.shear_modulus(), m.poisson));
+            t_r = t_r.min(timestep::rayleigh_time(
+                r,
+                m.density,
+                m.shear_modulus(),
+                m.poisson,
+            ));
             let e = effective_youngs(&m, &m);
-            t_c = t_c.min(timestep::hertz_contact_time(0.5 * particles.mass(i), 0.5 * r, e, self.reference_speed));
+            t_c = t_c.min(timestep::hertz_contact_time(
+                0.5 * particles.mass(i),
+                0.5 * r,
+                e,
+                self.reference_speed,
+            ));
         }
         let time_step = if particles.is_empty() {
             let dt = match self.time_step {
                 TimeStep::Fixed(dt) => dt,
                 TimeStep::Rayleigh { .. } => 1e-5,
             };
-            TimeStepInfo { dt, rayleigh_time: f64::INFINITY, rayleigh_fraction: 0.0, contact_time: f64::INFINITY, reference_speed: self.reference_speed }
+            TimeStepInfo {
+                dt,
+                rayleigh_time: f64::INFINITY,
+                rayleigh_fraction: 0.0,
+                contact_time: f64::INFINITY,
+                reference_speed: self.reference_speed,
+            }
         } else {
             timestep::resolve(self.time_step, t_r, t_c, self.reference_speed)?
         };
@@ -217,11 +257,22 @@ impl SimulationBuilder {
             }
         }
         let skin = self.skin.unwrap_or(0.4 * r_max);
-        if !(skin > 0.0 && skin.is_finite()) && !particles.is_empty() {
-            return Err(DemError::InvalidParameter { what: "skin".into(), value: skin, reason: "the Verlet skin must be positive (m)".into() });
+        if !(particles.is_empty() || skin > 0.0 && skin.is_finite()) {
+            return Err(DemError::InvalidParameter {
+                what: "skin".into(),
+                value: skin,
+                reason: "the Verlet skin must be positive (m)".into(),
+            });
         }
         let nb = Neighbours::new(skin, gap_pair * 1.001, gap_wall * 1.001);
-        let model = Model { materials: self.materials, table, law: self.law, gravity: self.gravity, time_step, overlap_bound: self.overlap_bound };
+        let model = Model {
+            materials: self.materials,
+            table,
+            law: self.law,
+            gravity: self.gravity,
+            time_step,
+            overlap_bound: self.overlap_bound,
+        };
         let mut sim = Simulation {
             model,
             particles,
@@ -247,7 +298,9 @@ enum RollingModelCheck {
 fn check_law(law: &ContactLaw) -> RollingModelCheck {
     if let crate::contact::RollingModel::Epsd { damping_ratio } = law.rolling {
         if !(damping_ratio >= 0.0 && damping_ratio.is_finite()) {
-            return RollingModelCheck::Bad(format!("EPSD rolling damping ratio {damping_ratio} must be finite and ≥ 0"));
+            return RollingModelCheck::Bad(format!(
+                "EPSD rolling damping ratio {damping_ratio} must be finite and ≥ 0"
+            ));
         }
     }
     RollingModelCheck::Ok
@@ -320,7 +373,11 @@ impl Simulation {
     /// recomputed and the lists rebuilt.
     pub fn set_law(&mut self, law: ContactLaw) -> DemResult<()> {
         if let RollingModelCheck::Bad(reason) = check_law(&law) {
-            return Err(DemError::InvalidParameter { what: "contact law".into(), value: f64::NAN, reason });
+            return Err(DemError::InvalidParameter {
+                what: "contact law".into(),
+                value: f64::NAN,
+                reason,
+            });
         }
         self.model.law = law;
         self.refresh_reach();
@@ -331,13 +388,21 @@ impl Simulation {
         let mut used = vec![false; materials.len()];
         for &m in &self.particles.material {
             if m as usize >= used.len() {
-                return Err(DemError::UnknownIndex { what: "material", index: m as usize, len: used.len() });
+                return Err(DemError::UnknownIndex {
+                    what: "material",
+                    index: m as usize,
+                    len: used.len(),
+                });
             }
             used[m as usize] = true;
         }
         for w in &self.walls {
             if w.material.0 as usize >= used.len() {
-                return Err(DemError::UnknownIndex { what: "wall material", index: w.material.0 as usize, len: used.len() });
+                return Err(DemError::UnknownIndex {
+                    what: "wall material",
+                    index: w.material.0 as usize,
+                    len: used.len(),
+                });
             }
             used[w.material.0 as usize] = true;
         }
@@ -395,7 +460,12 @@ impl Simulation {
     /// Forces at the current positions; `history_dt` = 0 evaluates without advancing histories (setup).
     fn evaluate_forces(&mut self, history_dt: f64) -> DemResult<()> {
         let dt = self.model.time_step.dt;
-        let ctx = ForceContext { law: &self.model.law, table: &self.model.table, dt, history_dt };
+        let ctx = ForceContext {
+            law: &self.model.law,
+            table: &self.model.table,
+            dt,
+            history_dt,
+        };
         let t0 = Instant::now();
         let pair_peak = step::pair_forces(ctx, &self.particles, &mut self.nb);
         let t1 = Instant::now();
@@ -413,27 +483,54 @@ impl Simulation {
         let bound = self.model.overlap_bound;
         if pair_peak.relative > bound {
             let k = pair_peak.index;
-            let (i, j) = (self.nb.pairs.first[k] as usize, self.nb.pairs.second[k] as usize);
-            return Err(self.instability(i, InstabilityCause::Overlap { other_id: self.particles.id[j], relative_overlap: pair_peak.relative, bound }));
+            let (i, j) = (
+                self.nb.pairs.first[k] as usize,
+                self.nb.pairs.second[k] as usize,
+            );
+            return Err(self.instability(
+                i,
+                InstabilityCause::Overlap {
+                    other_id: self.particles.id[j],
+                    relative_overlap: pair_peak.relative,
+                    bound,
+                },
+            ));
         }
         if wall_peak.relative > bound {
             let k = wall_peak.index;
             let i = self.nb.walls.particle[k] as usize;
             let wall = self.nb.walls.wall[k] as usize;
-            return Err(self.instability(i, InstabilityCause::WallOverlap { wall, relative_overlap: wall_peak.relative, bound }));
+            return Err(self.instability(
+                i,
+                InstabilityCause::WallOverlap {
+                    wall,
+                    relative_overlap: wall_peak.relative,
+                    bound,
+                },
+            ));
         }
         Ok(())
     }
 
     fn instability(&self, i: usize, cause: InstabilityCause) -> DemError {
         let x = self.particles.position[i];
-        DemError::Unstable(Instability { time: self.time, step: self.steps, particle_id: self.particles.id[i], position: x.to_array(), cause })
+        DemError::Unstable(Instability {
+            time: self.time,
+            step: self.steps,
+            particle_id: self.particles.id[i],
+            position: x.to_array(),
+            cause,
+        })
     }
 
     fn non_finite(&self) -> DemError {
         let p = &self.particles;
         let i = (0..p.len())
-            .find(|&i| !(p.position[i].is_finite() && p.velocity[i].is_finite() && p.angular_velocity[i].is_finite()))
+            .find(|&i| {
+                !(p.position[i].is_finite()
+                    && p.velocity[i].is_finite()
+                    && p.angular_velocity[i].is_finite())
+            })
             .unwrap_or(0);
         self.instability(i, InstabilityCause::NonFinite)
     }
@@ -480,12 +577,22 @@ impl Simulation {
 
     /// Number of particle pairs in contact (including JKR pairs across a gap) at the last step.
     pub fn contact_count(&self) -> usize {
-        self.nb.pairs.out.iter().filter(|o| **o != crate::neighbor::PairOutput::default()).count()
+        self.nb
+            .pairs
+            .out
+            .iter()
+            .filter(|o| **o != crate::neighbor::PairOutput::default())
+            .count()
     }
 
     /// Number of particle–wall contacts at the last step.
     pub fn wall_contact_count(&self) -> usize {
-        self.nb.walls.out.iter().filter(|o| **o != crate::neighbor::WallOutput::default()).count()
+        self.nb
+            .walls
+            .out
+            .iter()
+            .filter(|o| **o != crate::neighbor::WallOutput::default())
+            .count()
     }
 
     /// Bytes of engine memory per particle (particle arrays, lists with history, buffers).

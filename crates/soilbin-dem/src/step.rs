@@ -7,8 +7,8 @@
 //! 4. [`gather_kick`]: per particle, in a fixed order, Σ pair + wall + gravity, the Standard rolling
 //!    torque, then v^{n+1} = v^{n+½} + (Δt/2)F^{n+1}/m.
 
-use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
 use crate::contact::rolling::standard_torque;
+use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
 use crate::material::PairTable;
 use crate::neighbor::{Neighbours, PairOutput, WallOutput, PAIR_CHUNK, ROW_CHUNK};
 use crate::particles::Particles;
@@ -33,7 +33,10 @@ pub(crate) struct OverlapPeak {
 }
 
 impl OverlapPeak {
-    const NONE: OverlapPeak = OverlapPeak { relative: f64::NEG_INFINITY, index: usize::MAX };
+    const NONE: OverlapPeak = OverlapPeak {
+        relative: f64::NEG_INFINITY,
+        index: usize::MAX,
+    };
     fn max(a: OverlapPeak, b: OverlapPeak) -> OverlapPeak {
         // deterministic: larger overlap, then smaller index
         if b.relative > a.relative || (b.relative == a.relative && b.index < a.index) {
@@ -48,7 +51,16 @@ impl OverlapPeak {
 /// rebuild (NaN-propagating, so a non-finite particle forces a check).
 pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64) -> f64 {
     let half = 0.5 * dt;
-    let Particles { position, velocity, angular_velocity, inv_mass, inv_inertia, force, torque, .. } = p;
+    let Particles {
+        position,
+        velocity,
+        angular_velocity,
+        inv_mass,
+        inv_inertia,
+        force,
+        torque,
+        ..
+    } = p;
     position
         .par_chunks_mut(ROW_CHUNK)
         .zip(velocity.par_chunks_mut(ROW_CHUNK))
@@ -67,7 +79,16 @@ pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64) -> f64 {
             }
             worst
         })
-        .reduce(|| 0.0, |a, b| if a.is_nan() || b.is_nan() { f64::NAN } else { a.max(b) })
+        .reduce(
+            || 0.0,
+            |a, b| {
+                if a.is_nan() || b.is_nan() {
+                    f64::NAN
+                } else {
+                    a.max(b)
+                }
+            },
+        )
 }
 
 /// Stage 3a: every particle pair once. Returns the largest δ / min(R_i, R_j).
@@ -102,7 +123,10 @@ pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours)
                 let delta = rsum - dist;
                 let rel = delta / ri.min(rj);
                 if rel > peak.relative {
-                    peak = OverlapPeak { relative: rel, index: base + k };
+                    peak = OverlapPeak {
+                        relative: rel,
+                        index: base + k,
+                    };
                 }
                 let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
                 let (wi, wj) = (p.angular_velocity[i], p.angular_velocity[j]);
@@ -137,7 +161,12 @@ pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours)
 }
 
 /// Stage 3b: every particle–wall candidate. Returns the largest δ / R_i.
-pub(crate) fn wall_forces(ctx: ForceContext, p: &Particles, walls: &[Wall], nb: &mut Neighbours) -> OverlapPeak {
+pub(crate) fn wall_forces(
+    ctx: ForceContext,
+    p: &Particles,
+    walls: &[Wall],
+    nb: &mut Neighbours,
+) -> OverlapPeak {
     let gap = nb.gap_wall;
     let wl = &mut nb.walls;
     let (particle, wall, feature) = (&wl.particle, &wl.wall, &wl.feature);
@@ -168,7 +197,10 @@ pub(crate) fn wall_forces(ctx: ForceContext, p: &Particles, walls: &[Wall], nb: 
                 let delta = ri - sp.distance;
                 let rel = delta / ri;
                 if rel > peak.relative {
-                    peak = OverlapPeak { relative: rel, index: base + k };
+                    peak = OverlapPeak {
+                        relative: rel,
+                        index: base + k,
+                    };
                 }
                 let li = ri - 0.5 * delta;
                 let wi = p.angular_velocity[i];
@@ -221,11 +253,24 @@ pub(crate) fn wall_wrenches(walls: &[Wall], nb: &Neighbours, wrench: &mut [Wrenc
 
 /// Stage 4: gather every contribution per particle in a fixed order, then the second half kick.
 /// Returns the index of the first particle whose state is not finite, if any.
-pub(crate) fn gather_kick(p: &mut Particles, nb: &Neighbours, gravity: DVec3, dt: f64) -> Option<usize> {
+pub(crate) fn gather_kick(
+    p: &mut Particles,
+    nb: &Neighbours,
+    gravity: DVec3,
+    dt: f64,
+) -> Option<usize> {
     let half = 0.5 * dt;
     let pl = &nb.pairs;
     let wl = &nb.walls;
-    let Particles { velocity, angular_velocity, inv_mass, inv_inertia, force, torque, .. } = p;
+    let Particles {
+        velocity,
+        angular_velocity,
+        inv_mass,
+        inv_inertia,
+        force,
+        torque,
+        ..
+    } = p;
     velocity
         .par_chunks_mut(ROW_CHUNK)
         .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
@@ -246,7 +291,9 @@ pub(crate) fn gather_kick(p: &mut Particles, nb: &Neighbours, gravity: DVec3, dt
                     ti += o.torque_i;
                     limit += o.rolling_i;
                 }
-                for &q in &pl.second_pairs[pl.second_start[i] as usize..pl.second_start[i + 1] as usize] {
+                for &q in
+                    &pl.second_pairs[pl.second_start[i] as usize..pl.second_start[i + 1] as usize]
+                {
                     let o = &pl.out[q as usize];
                     fi -= o.force;
                     ti += o.torque_j;
@@ -270,9 +317,12 @@ pub(crate) fn gather_kick(p: &mut Particles, nb: &Neighbours, gravity: DVec3, dt
             }
             bad
         })
-        .reduce(|| None, |a, b| match (a, b) {
-            (Some(x), Some(y)) => Some(x.min(y)),
-            (x, None) => x,
-            (None, y) => y,
-        })
+        .reduce(
+            || None,
+            |a, b| match (a, b) {
+                (Some(x), Some(y)) => Some(x.min(y)),
+                (x, None) => x,
+                (None, y) => y,
+            },
+        )
 }

@@ -62,11 +62,19 @@ impl TimeStepInfo {
 }
 
 /// Resolves a rule given the Rayleigh and contact times of the model.
-pub fn resolve(rule: TimeStep, rayleigh: f64, contact_time: f64, reference_speed: f64) -> DemResult<TimeStepInfo> {
+pub fn resolve(
+    rule: TimeStep,
+    rayleigh: f64,
+    contact_time: f64,
+    reference_speed: f64,
+) -> DemResult<TimeStepInfo> {
     let dt = match rule {
         TimeStep::Fixed(dt) => {
             if !(dt > 0.0 && dt.is_finite()) {
-                return Err(DemError::TimeStep { step: dt, reason: "the step must be positive and finite".into() });
+                return Err(DemError::TimeStep {
+                    step: dt,
+                    reason: "the step must be positive and finite".into(),
+                });
             }
             if dt > MAX_RAYLEIGH_FRACTION * rayleigh {
                 return Err(DemError::TimeStep {
@@ -86,13 +94,21 @@ pub fn resolve(rule: TimeStep, rayleigh: f64, contact_time: f64, reference_speed
             if !(fraction > 0.0 && fraction <= MAX_RAYLEIGH_FRACTION) {
                 return Err(DemError::TimeStep {
                     step: fraction * rayleigh,
-                    reason: format!("Rayleigh fraction {fraction} must lie in (0, {MAX_RAYLEIGH_FRACTION}]"),
+                    reason: format!(
+                        "Rayleigh fraction {fraction} must lie in (0, {MAX_RAYLEIGH_FRACTION}]"
+                    ),
                 });
             }
             (fraction * rayleigh).min(contact_time / 20.0)
         }
     };
-    Ok(TimeStepInfo { dt, rayleigh_time: rayleigh, rayleigh_fraction: dt / rayleigh, contact_time, reference_speed })
+    Ok(TimeStepInfo {
+        dt,
+        rayleigh_time: rayleigh,
+        rayleigh_fraction: dt / rayleigh,
+        contact_time,
+        reference_speed,
+    })
 }
 
 #[cfg(test)]
@@ -126,6 +142,10 @@ mod tests {
         assert!(s.contains("0.500 of the Rayleigh time"), "{s}");
         assert!(resolve(TimeStep::Fixed(4e-5), 1e-4, 1e-3, 1.0).is_ok());
         let r = resolve(TimeStep::default(), 1e-4, 1e-4, 5.0).unwrap();
-        assert!((r.dt - 5e-6).abs() < 1e-18, "contact-time limit applies: {}", r.dt);
+        assert!(
+            (r.dt - 5e-6).abs() < 1e-18,
+            "contact-time limit applies: {}",
+            r.dt
+        );
     }
 }

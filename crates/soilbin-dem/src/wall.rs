@@ -50,7 +50,10 @@ pub struct Plane {
 impl Plane {
     /// A plane through `point` with normal `normal` (normalised here).
     pub fn new(point: DVec3, normal: DVec3) -> Self {
-        Plane { point, normal: normal.normalize() }
+        Plane {
+            point,
+            normal: normal.normalize(),
+        }
     }
 }
 
@@ -63,7 +66,11 @@ impl WallShape for Plane {
     #[inline]
     fn closest(&self, _feature: u32, centre: DVec3) -> Option<SurfacePoint> {
         let d = (centre - self.point).dot(self.normal);
-        Some(SurfacePoint { point: centre - d * self.normal, normal: self.normal, distance: d })
+        Some(SurfacePoint {
+            point: centre - d * self.normal,
+            normal: self.normal,
+            distance: d,
+        })
     }
     fn clone_box(&self) -> Box<dyn WallShape> {
         Box::new(*self)
@@ -88,7 +95,11 @@ pub struct BoxInner {
 impl BoxInner {
     /// A bin: floor and four sides, open top.
     pub fn bin(min: DVec3, max: DVec3) -> Self {
-        BoxInner { min, max, open: [false, false, false, false, false, true] }
+        BoxInner {
+            min,
+            max,
+            open: [false, false, false, false, false, true],
+        }
     }
 
     #[inline]
@@ -123,19 +134,28 @@ impl WallShape for BoxInner {
         let mut p = centre.clamp(self.min, self.max);
         p[axis] = coord;
         let v = centre - p;
-        let inside_rect = (0..3).all(|a| a == axis || (centre[a] >= self.min[a] && centre[a] <= self.max[a]));
+        let inside_rect =
+            (0..3).all(|a| a == axis || (centre[a] >= self.min[a] && centre[a] <= self.max[a]));
         if inside_rect {
             // face contact: a two-sided sheet, inward normal on the inner side
             let d = v[axis] * sign;
             let mut n = DVec3::ZERO;
             n[axis] = if d >= 0.0 { sign } else { -sign };
-            Some(SurfacePoint { point: p, normal: n, distance: d.abs() })
+            Some(SurfacePoint {
+                point: p,
+                normal: n,
+                distance: d.abs(),
+            })
         } else {
             let d = v.length();
             if d == 0.0 {
                 return None;
             }
-            Some(SurfacePoint { point: p, normal: v / d, distance: d })
+            Some(SurfacePoint {
+                point: p,
+                normal: v / d,
+                distance: d,
+            })
         }
     }
 

@@ -55,7 +55,11 @@ pub struct HertzImpact {
 pub fn impact(e_star: f64, r_eff: f64, m_eff: f64, v: f64) -> HertzImpact {
     let k = (4.0 / 3.0) * e_star * r_eff.sqrt();
     let max_overlap = (5.0 * m_eff * v * v / (4.0 * k)).powf(0.4);
-    HertzImpact { max_overlap, max_force: k * max_overlap.powf(1.5), duration: 2.9432 * max_overlap / v }
+    HertzImpact {
+        max_overlap,
+        max_force: k * max_overlap.powf(1.5),
+        duration: 2.9432 * max_overlap / v,
+    }
 }
 
 #[cfg(test)]

@@ -57,7 +57,8 @@ pub fn length_scale(r_eff: f64, gamma: f64, e_star: f64) -> f64 {
 
 /// EDEM V1 cut-off radius a_c = [(9πγR*²/(2E*))(3/4 − 1/√2)]^{1/3}.
 pub fn edem_cutoff_radius(r_eff: f64, gamma: f64, e_star: f64) -> f64 {
-    (9.0 * PI * gamma * r_eff * r_eff / (2.0 * e_star) * (0.75 - std::f64::consts::FRAC_1_SQRT_2)).cbrt()
+    (9.0 * PI * gamma * r_eff * r_eff / (2.0 * e_star) * (0.75 - std::f64::consts::FRAC_1_SQRT_2))
+        .cbrt()
 }
 
 /// δ(a) = a²/R* − √(4πγa/E*).
@@ -119,7 +120,10 @@ mod tests {
     /// Bisection reference root of δ(a) = δ on the stable branch.
     fn reference_root(delta: f64, r: f64, g: f64, e: f64) -> f64 {
         let a_min = (PI * g * r * r / (4.0 * e)).cbrt();
-        let (mut lo, mut hi) = (a_min, a_min.max((r * delta.abs()).sqrt()) * 4.0 + 10.0 * a_min);
+        let (mut lo, mut hi) = (
+            a_min,
+            a_min.max((r * delta.abs()).sqrt()) * 4.0 + 10.0 * a_min,
+        );
         for _ in 0..300 {
             let mid = 0.5 * (lo + hi);
             if overlap_of_radius(mid, r, g, e) < delta {
@@ -144,7 +148,11 @@ mod tests {
     /// JKR check (e): a(δ) against the quartic, relative residual < 1e-12 over δ ∈ [−2.55 L, 10⁴ L].
     #[test]
     fn contact_radius_solves_the_quartic() {
-        for &(r, g, e) in &[(1.25e-3, 1.43, 1.4286e7), (0.7, 0.4, 3.0), (5e-3, 0.05, 5e9)] {
+        for &(r, g, e) in &[
+            (1.25e-3, 1.43, 1.4286e7),
+            (0.7, 0.4, 3.0),
+            (5e-3, 0.05, 5e9),
+        ] {
             let l = length_scale(r, g, e);
             let mut worst: f64 = 0.0;
             let n = 4000;
@@ -156,11 +164,19 @@ mod tests {
                     l * 10f64.powf(-6.0 + 10.0 * (k - n / 4) as f64 / (3 * n / 4) as f64)
                 };
                 let a = contact_radius(delta, r, g, e);
-                let quartic = a.powi(4) - 2.0 * r * delta * a * a - 4.0 * PI * g * r * r / e * a + r * r * delta * delta;
-                let scale = a.powi(4) + (2.0 * r * delta * a * a).abs() + 4.0 * PI * g * r * r / e * a + r * r * delta * delta;
+                let quartic = a.powi(4) - 2.0 * r * delta * a * a - 4.0 * PI * g * r * r / e * a
+                    + r * r * delta * delta;
+                let scale = a.powi(4)
+                    + (2.0 * r * delta * a * a).abs()
+                    + 4.0 * PI * g * r * r / e * a
+                    + r * r * delta * delta;
                 worst = worst.max(quartic.abs() / scale);
                 let a_ref = reference_root(delta, r, g, e);
-                assert!((a / a_ref - 1.0).abs() < 1e-7, "δ/L = {} a = {a} ref {a_ref}", delta / l);
+                assert!(
+                    (a / a_ref - 1.0).abs() < 1e-7,
+                    "δ/L = {} a = {a} ref {a_ref}",
+                    delta / l
+                );
             }
             assert!(worst < 1e-12, "worst relative quartic residual {worst:e}");
         }
@@ -180,10 +196,20 @@ mod tests {
         assert!((d0 / l - 3.0937).abs() < 1e-4);
         assert!(force(contact_radius(d0, r, g, e), r, g, e).abs() < 1e-9 * pgr);
         // force minimum −3πγR* at −1.2277 L
-        let fm = force(contact_radius(-PULLOFF_OVERLAP_OVER_L * l, r, g, e), r, g, e);
+        let fm = force(
+            contact_radius(-PULLOFF_OVERLAP_OVER_L * l, r, g, e),
+            r,
+            g,
+            e,
+        );
         assert!((fm / pgr + 3.0).abs() < 1e-6, "{}", fm / pgr);
         // displacement limit: −(5/3) πγR*
-        let fd = force(contact_radius(-DISPLACEMENT_LIMIT_OVER_L * l * (1.0 - 1e-12), r, g, e), r, g, e);
+        let fd = force(
+            contact_radius(-DISPLACEMENT_LIMIT_OVER_L * l * (1.0 - 1e-12), r, g, e),
+            r,
+            g,
+            e,
+        );
         assert!((fd / pgr + 5.0 / 3.0).abs() < 1e-3, "{}", fd / pgr);
         // stable branch at EDEM δ_c: −1.832 πγR*
         let fc = force(contact_radius(EDEM_CUTOFF_OVER_L * l, r, g, e), r, g, e);

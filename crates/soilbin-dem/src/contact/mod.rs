@@ -59,7 +59,8 @@ impl ContactLaw {
     /// cohesion. Used to size neighbour cut-offs.
     pub fn max_gap(&self, r_eff: f64, p: &PairParams) -> f64 {
         if p.surface_energy > 0.0 {
-            -self.jkr_lifecycle.break_overlap_over_l() * jkr::length_scale(r_eff, p.surface_energy, p.e_star)
+            -self.jkr_lifecycle.break_overlap_over_l()
+                * jkr::length_scale(r_eff, p.surface_energy, p.e_star)
         } else {
             0.0
         }
@@ -133,7 +134,12 @@ pub struct ContactOutput {
 /// Evaluates one contact for one step, updating its history. Returns `None` when there is no contact
 /// (the history is then cleared).
 #[inline(always)]
-pub fn evaluate(law: &ContactLaw, p: &PairParams, c: &ContactInput, h: &mut ContactHistory) -> Option<ContactOutput> {
+pub fn evaluate(
+    law: &ContactLaw,
+    p: &PairParams,
+    c: &ContactInput,
+    h: &mut ContactHistory,
+) -> Option<ContactOutput> {
     let n = c.normal;
     let delta = c.overlap;
     let r = c.r_eff;
@@ -181,10 +187,17 @@ pub fn evaluate(law: &ContactLaw, p: &PairParams, c: &ContactInput, h: &mut Cont
         f_n = f_n.max(f_elastic.min(0.0));
     }
     // 3. Friction load, computed once for the Coulomb cap and the rolling limit.
-    let load = if p.surface_energy > 0.0 { f_load } else { f_n.abs() };
+    let load = if p.surface_energy > 0.0 {
+        f_load
+    } else {
+        f_n.abs()
+    };
 
     // 4. Tangential spring (only while physically touching).
-    let mut out = ContactOutput { normal_force: f_n, ..Default::default() };
+    let mut out = ContactOutput {
+        normal_force: f_n,
+        ..Default::default()
+    };
     let mut f_t = DVec3::ZERO;
     if radius > 0.0 {
         if law.tangential.rescale_on_unloading && radius < h.radius && h.radius > 0.0 {
@@ -220,7 +233,11 @@ pub fn evaluate(law: &ContactLaw, p: &PairParams, c: &ContactInput, h: &mut Cont
                 out.rolling_limit_j = mu_r * load * c.lever_j;
             }
             RollingModel::RelativeSpin | RollingModel::Epsd { .. } => {
-                let k_n = if delta > 0.0 { hertz::elastic_force(p.e_star, radius, delta) / delta } else { 0.0 };
+                let k_n = if delta > 0.0 {
+                    hertz::elastic_force(p.e_star, radius, delta) / delta
+                } else {
+                    0.0
+                };
                 let ri = rolling::PairRollingInput {
                     normal: n,
                     omega_rel: c.omega_rel,
@@ -233,7 +250,9 @@ pub fn evaluate(law: &ContactLaw, p: &PairParams, c: &ContactInput, h: &mut Cont
                     dt_cap: c.dt,
                 };
                 let tau = match law.rolling {
-                    RollingModel::Epsd { damping_ratio } => rolling::epsd_torque(&mut h.rolling, &ri, damping_ratio),
+                    RollingModel::Epsd { damping_ratio } => {
+                        rolling::epsd_torque(&mut h.rolling, &ri, damping_ratio)
+                    }
                     _ => rolling::relative_spin_torque(&ri),
                 };
                 out.torque_i += tau;

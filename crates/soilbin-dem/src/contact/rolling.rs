@@ -32,7 +32,13 @@ pub enum RollingModel {
 /// every other torque; `inertia` its moment of inertia. Returns the rolling torque: the torque that
 /// would stop the spin within the step if that is within the limit, else the limit along −ω̂_trial.
 #[inline(always)]
-pub fn standard_torque(limit: f64, omega: DVec3, torque_other: DVec3, inv_inertia: f64, dt: f64) -> DVec3 {
+pub fn standard_torque(
+    limit: f64,
+    omega: DVec3,
+    torque_other: DVec3,
+    inv_inertia: f64,
+    dt: f64,
+) -> DVec3 {
     if limit <= 0.0 {
         return DVec3::ZERO;
     }

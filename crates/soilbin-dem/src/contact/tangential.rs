@@ -116,11 +116,22 @@ mod tests {
         assert!((again - f).length() < 1e-12);
         // elastic storage: the spring alone reproduces the capped force
         let mut xi2 = DVec3::new(1e-3, 0.0, 0.0);
-        let f2 = mindlin(&mut xi2, &TangentialInput { slip: SlipSpring::Elastic, ..t });
+        let f2 = mindlin(
+            &mut xi2,
+            &TangentialInput {
+                slip: SlipSpring::Elastic,
+                ..t
+            },
+        );
         assert!((-t.stiffness * xi2 - f2).length() < 1e-12);
         // below the cap the spring is linear
         let mut xi = DVec3::ZERO;
-        let t2 = TangentialInput { v_t: DVec3::new(1e-3, 0.0, 0.0), limit: 1e9, damping: 0.0, ..t };
+        let t2 = TangentialInput {
+            v_t: DVec3::new(1e-3, 0.0, 0.0),
+            limit: 1e9,
+            damping: 0.0,
+            ..t
+        };
         let f = mindlin(&mut xi, &t2);
         assert!((f.x + 1e5 * 1e-3 * 1e-5).abs() < 1e-15);
     }

@@ -1,0 +1,116 @@
+//! The peers' reference soil bed (shared/peers/README.md), built for soilbin: material values, walls,
+//! time step and skin exactly as the LAMMPS / LIGGGHTS runs use them. Shared by the bench and the
+//! small-bed example; reads the peers' lattice data file (id type diameter density x y z).
+#![allow(dead_code)]
+
+use glam::DVec3;
+use soilbin_dem::*;
+use std::path::Path;
+
+/// Bed footprints: (name, Lx, Ly, timed steps).
+pub const BEDS: [(&str, f64, f64, u64); 2] = [("5k", 0.12, 0.05, 6000), ("45k", 0.5, 0.1, 2000)];
+/// Time step of the peers (s): 0.20 T_R of R_min.
+pub const DT: f64 = 2.5e-5;
+/// Verlet skin of the peers (m).
+pub const SKIN: f64 = 1.0e-3;
+/// Surface energy of the cohesive benchmark (J/m², EDEM convention).
+pub const GAMMA: f64 = 1.43;
+
+/// The soil and its interactions (walls are made of the same material, no cohesion at walls).
+pub fn materials(gamma: f64) -> (MaterialSet, MaterialId, MaterialId) {
+    let mut m = MaterialSet::new();
+    let soil = m.add("soil", Material::new(2650.0, 2.6e7, 0.3).expect("valid")).expect("add");
+    let wall = m.add("wall", Material::new(2650.0, 2.6e7, 0.3).expect("valid")).expect("add");
+    let pp = Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.1, surface_energy: gamma };
+    m.set_interaction(soil, soil, pp).expect("pp");
+    m.set_interaction(soil, wall, Interaction { surface_energy: 0.0, ..pp }).expect("pw");
+    m.set_interaction(wall, wall, Interaction { surface_energy: 0.0, ..pp }).expect("ww");
+    (m, soil, wall)
+}
+
+/// Reads a LAMMPS data file written by `tools/make_bed.py`.
+pub fn read_lattice(path: &Path, soil: MaterialId) -> Result<Vec<ParticleSpec>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = Vec::new();
+    let mut in_atoms = false;
+    for (n, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with("Atoms") {
+            in_atoms = true;
+            continue;
+        }
+        if !in_atoms || t.is_empty() {
+            continue;
+        }
+        let f: Vec<f64> = t.split_whitespace().map(|x| x.parse::<f64>()).collect::<Result<_, _>>().map_err(|e| format!("{}:{}: {e}", path.display(), n + 1))?;
+        if f.len() < 7 {
+            return Err(format!("{}:{}: expected id type diameter density x y z", path.display(), n + 1));
+        }
+        out.push(ParticleSpec::at_rest(soil, 0.5 * f[2], DVec3::new(f[4], f[5], f[6])));
+    }
+    Ok(out)
+}
+
+/// The same lattice as make_bed.py (5.8 mm spacing, ±0.15 mm jitter, R ∈ [2.25, 2.75] mm, 31 layers),
+/// drawn with soilbin's own generator (not Python's: positions differ, statistics do not).
+pub fn own_lattice(lx: f64, ly: f64, soil: MaterialId, seed: u64) -> Vec<ParticleSpec> {
+    let (s, jit) = (5.8e-3, 0.15e-3);
+    let nx = ((lx - s) / s) as usize + 1;
+    let ny = ((ly - s) / s) as usize + 1;
+    let (x0, y0, z0) = (0.5 * (lx - (nx - 1) as f64 * s), 0.5 * (ly - (ny - 1) as f64 * s), 0.5 * s);
+    let mut state = seed;
+    let mut u = |lo: f64, hi: f64| {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let mut out = Vec::new();
+    for k in 0..31 {
+        for j in 0..ny {
+            for i in 0..nx {
+                let r = u(2.25e-3, 2.75e-3);
+                let x = DVec3::new(x0 + i as f64 * s + u(-jit, jit), y0 + j as f64 * s + u(-jit, jit), z0 + k as f64 * s + u(-jit, jit));
+                out.push(ParticleSpec::at_rest(soil, r, x));
+            }
+        }
+    }
+    out
+}
+
+/// The bed: floor and four side planes (the peers' `wall/gran` planes), gravity −9.81 z.
+pub fn build(particles: Vec<ParticleSpec>, lx: f64, ly: f64, gamma: f64, rolling: RollingModel) -> DemResult<Simulation> {
+    let (mats, _, wall) = materials(gamma);
+    let planes = [
+        ("floor", DVec3::ZERO, DVec3::Z),
+        ("x0", DVec3::ZERO, DVec3::X),
+        ("x1", DVec3::new(lx, 0.0, 0.0), -DVec3::X),
+        ("y0", DVec3::ZERO, DVec3::Y),
+        ("y1", DVec3::new(0.0, ly, 0.0), -DVec3::Y),
+    ];
+    let mut b = SimulationBuilder::new(mats)
+        .law(ContactLaw { rolling, ..Default::default() })
+        .gravity(DVec3::new(0.0, 0.0, -9.81))
+        .time_step(TimeStep::Fixed(DT))
+        .skin(SKIN)
+        .particles(particles);
+    for (name, p, n) in planes {
+        b = b.wall(Wall::fixed(name, Plane::new(p, n), wall));
+    }
+    b.build()
+}
+
+/// Bed surface height (m): mean top of the particles above the 95th height percentile, and solid
+/// fraction below 90 % of that height.
+pub fn bed_stats(sim: &Simulation, lx: f64, ly: f64) -> (f64, f64) {
+    let p = sim.particles();
+    let mut tops: Vec<f64> = (0..p.len()).map(|i| p.position[i].z + p.radius[i]).collect();
+    tops.sort_by(|a, b| a.total_cmp(b));
+    let k = (0.95 * tops.len() as f64) as usize;
+    let surface = tops[k..].iter().sum::<f64>() / (tops.len() - k).max(1) as f64;
+    let h = 0.9 * surface;
+    let vol: f64 = (0..p.len()).filter(|&i| p.position[i].z < h).map(|i| 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)).sum();
+    (surface, vol / (lx * ly * h))
+}
