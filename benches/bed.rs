@@ -19,12 +19,37 @@ pub const GAMMA: f64 = 1.43;
 /// The soil and its interactions (walls are made of the same material, no cohesion at walls).
 pub fn materials(gamma: f64) -> (MaterialSet, MaterialId, MaterialId) {
     let mut m = MaterialSet::new();
-    let soil = m.add("soil", Material::new(2650.0, 2.6e7, 0.3).expect("valid")).expect("add");
-    let wall = m.add("wall", Material::new(2650.0, 2.6e7, 0.3).expect("valid")).expect("add");
-    let pp = Interaction { restitution: 0.5, static_friction: 0.5, rolling_friction: 0.1, surface_energy: gamma };
+    let soil = m
+        .add("soil", Material::new(2650.0, 2.6e7, 0.3).expect("valid"))
+        .expect("add");
+    let wall = m
+        .add("wall", Material::new(2650.0, 2.6e7, 0.3).expect("valid"))
+        .expect("add");
+    let pp = Interaction {
+        restitution: 0.5,
+        static_friction: 0.5,
+        rolling_friction: 0.1,
+        surface_energy: gamma,
+    };
     m.set_interaction(soil, soil, pp).expect("pp");
-    m.set_interaction(soil, wall, Interaction { surface_energy: 0.0, ..pp }).expect("pw");
-    m.set_interaction(wall, wall, Interaction { surface_energy: 0.0, ..pp }).expect("ww");
+    m.set_interaction(
+        soil,
+        wall,
+        Interaction {
+            surface_energy: 0.0,
+            ..pp
+        },
+    )
+    .expect("pw");
+    m.set_interaction(
+        wall,
+        wall,
+        Interaction {
+            surface_energy: 0.0,
+            ..pp
+        },
+    )
+    .expect("ww");
     (m, soil, wall)
 }
 
@@ -42,11 +67,23 @@ pub fn read_lattice(path: &Path, soil: MaterialId) -> Result<Vec<ParticleSpec>, 
         if !in_atoms || t.is_empty() {
             continue;
         }
-        let f: Vec<f64> = t.split_whitespace().map(|x| x.parse::<f64>()).collect::<Result<_, _>>().map_err(|e| format!("{}:{}: {e}", path.display(), n + 1))?;
+        let f: Vec<f64> = t
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}:{}: {e}", path.display(), n + 1))?;
         if f.len() < 7 {
-            return Err(format!("{}:{}: expected id type diameter density x y z", path.display(), n + 1));
+            return Err(format!(
+                "{}:{}: expected id type diameter density x y z",
+                path.display(),
+                n + 1
+            ));
         }
-        out.push(ParticleSpec::at_rest(soil, 0.5 * f[2], DVec3::new(f[4], f[5], f[6])));
+        out.push(ParticleSpec::at_rest(
+            soil,
+            0.5 * f[2],
+            DVec3::new(f[4], f[5], f[6]),
+        ));
     }
     Ok(out)
 }
@@ -57,7 +94,11 @@ pub fn own_lattice(lx: f64, ly: f64, soil: MaterialId, seed: u64) -> Vec<Particl
     let (s, jit) = (5.8e-3, 0.15e-3);
     let nx = ((lx - s) / s) as usize + 1;
     let ny = ((ly - s) / s) as usize + 1;
-    let (x0, y0, z0) = (0.5 * (lx - (nx - 1) as f64 * s), 0.5 * (ly - (ny - 1) as f64 * s), 0.5 * s);
+    let (x0, y0, z0) = (
+        0.5 * (lx - (nx - 1) as f64 * s),
+        0.5 * (ly - (ny - 1) as f64 * s),
+        0.5 * s,
+    );
     let mut state = seed;
     let mut u = |lo: f64, hi: f64| {
         state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -72,7 +113,11 @@ pub fn own_lattice(lx: f64, ly: f64, soil: MaterialId, seed: u64) -> Vec<Particl
         for j in 0..ny {
             for i in 0..nx {
                 let r = u(2.25e-3, 2.75e-3);
-                let x = DVec3::new(x0 + i as f64 * s + u(-jit, jit), y0 + j as f64 * s + u(-jit, jit), z0 + k as f64 * s + u(-jit, jit));
+                let x = DVec3::new(
+                    x0 + i as f64 * s + u(-jit, jit),
+                    y0 + j as f64 * s + u(-jit, jit),
+                    z0 + k as f64 * s + u(-jit, jit),
+                );
                 out.push(ParticleSpec::at_rest(soil, r, x));
             }
         }
@@ -81,7 +126,13 @@ pub fn own_lattice(lx: f64, ly: f64, soil: MaterialId, seed: u64) -> Vec<Particl
 }
 
 /// The bed: floor and four side planes (the peers' `wall/gran` planes), gravity −9.81 z.
-pub fn build(particles: Vec<ParticleSpec>, lx: f64, ly: f64, gamma: f64, rolling: RollingModel) -> DemResult<Simulation> {
+pub fn build(
+    particles: Vec<ParticleSpec>,
+    lx: f64,
+    ly: f64,
+    gamma: f64,
+    rolling: RollingModel,
+) -> DemResult<Simulation> {
     let (mats, _, wall) = materials(gamma);
     let planes = [
         ("floor", DVec3::ZERO, DVec3::Z),
@@ -91,7 +142,10 @@ pub fn build(particles: Vec<ParticleSpec>, lx: f64, ly: f64, gamma: f64, rolling
         ("y1", DVec3::new(0.0, ly, 0.0), -DVec3::Y),
     ];
     let mut b = SimulationBuilder::new(mats)
-        .law(ContactLaw { rolling, ..Default::default() })
+        .law(ContactLaw {
+            rolling,
+            ..Default::default()
+        })
         .gravity(DVec3::new(0.0, 0.0, -9.81))
         .time_step(TimeStep::Fixed(DT))
         .skin(SKIN)
@@ -106,11 +160,16 @@ pub fn build(particles: Vec<ParticleSpec>, lx: f64, ly: f64, gamma: f64, rolling
 /// fraction below 90 % of that height.
 pub fn bed_stats(sim: &Simulation, lx: f64, ly: f64) -> (f64, f64) {
     let p = sim.particles();
-    let mut tops: Vec<f64> = (0..p.len()).map(|i| p.position[i].z + p.radius[i]).collect();
+    let mut tops: Vec<f64> = (0..p.len())
+        .map(|i| p.position[i].z + p.radius[i])
+        .collect();
     tops.sort_by(|a, b| a.total_cmp(b));
     let k = (0.95 * tops.len() as f64) as usize;
     let surface = tops[k..].iter().sum::<f64>() / (tops.len() - k).max(1) as f64;
     let h = 0.9 * surface;
-    let vol: f64 = (0..p.len()).filter(|&i| p.position[i].z < h).map(|i| 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)).sum();
+    let vol: f64 = (0..p.len())
+        .filter(|&i| p.position[i].z < h)
+        .map(|i| 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3))
+        .sum();
     (surface, vol / (lx * ly * h))
 }

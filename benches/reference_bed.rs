@@ -16,18 +16,32 @@ use std::time::Instant;
 
 fn arg(name: &str) -> Option<String> {
     let args: Vec<String> = std::env::args().collect();
-    args.iter().position(|a| a == name).and_then(|k| args.get(k + 1).cloned())
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|k| args.get(k + 1).cloned())
 }
 
 fn main() {
     let only = arg("--bed");
     let data = arg("--data");
-    let settle_steps: u64 = arg("--settle-steps").and_then(|s| s.parse().ok()).unwrap_or(20_000);
+    let settle_steps: u64 = arg("--settle-steps")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20_000);
     let steps_override: Option<u64> = arg("--steps").and_then(|s| s.parse().ok());
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    println!("machine: {} logical CPUs, load average {}", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1), load.trim());
+    println!(
+        "machine: {} logical CPUs, load average {}",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        load.trim()
+    );
     std::fs::create_dir_all("target/bench").ok();
-    let mut jsonl = std::fs::OpenOptions::new().create(true).append(true).open("target/bench/reference_bed.jsonl").expect("open jsonl");
+    let mut jsonl = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open("target/bench/reference_bed.jsonl")
+        .expect("open jsonl");
     println!("| bed | N | model | rolling | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, lx, ly, timed) in bed::BEDS {
@@ -36,12 +50,17 @@ fn main() {
         }
         let (_, soil, _) = bed::materials(0.0);
         let particles = match &data {
-            Some(dir) => bed::read_lattice(&std::path::Path::new(dir).join(format!("bed{name}.data")), soil).unwrap_or_else(|e| panic!("{e}")),
+            Some(dir) => bed::read_lattice(
+                &std::path::Path::new(dir).join(format!("bed{name}.data")),
+                soil,
+            )
+            .unwrap_or_else(|e| panic!("{e}")),
             None => bed::own_lattice(lx, ly, soil, 12345),
         };
         let n = particles.len();
         // Settle (all threads), cohesion off, relative-spin rolling as LIGGGHTS settles its bed.
-        let mut settled = bed::build(particles, lx, ly, 0.0, RollingModel::RelativeSpin).expect("bed");
+        let mut settled =
+            bed::build(particles, lx, ly, 0.0, RollingModel::RelativeSpin).expect("bed");
         let t0 = Instant::now();
         settled.run(settle_steps).expect("settle");
         let ts = t0.elapsed().as_secs_f64();
@@ -55,13 +74,25 @@ fn main() {
             d.max_speed
         );
         let steps = steps_override.unwrap_or(timed);
-        for (model, gamma, rolling) in [("coh", bed::GAMMA, RollingModel::Standard), ("nocoh", 0.0, RollingModel::Standard), ("coh", bed::GAMMA, RollingModel::RelativeSpin)] {
+        for (model, gamma, rolling) in [
+            ("coh", bed::GAMMA, RollingModel::Standard),
+            ("nocoh", 0.0, RollingModel::Standard),
+            ("coh", bed::GAMMA, RollingModel::RelativeSpin),
+        ] {
             for threads in [1usize, 2] {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("pool");
                 let (wall, sim) = pool.install(|| {
                     let mut sim = settled.clone();
-                    sim.set_materials(bed::materials(gamma).0).expect("materials");
-                    sim.set_law(ContactLaw { rolling, ..Default::default() }).expect("law");
+                    sim.set_materials(bed::materials(gamma).0)
+                        .expect("materials");
+                    sim.set_law(ContactLaw {
+                        rolling,
+                        ..Default::default()
+                    })
+                    .expect("law");
                     sim.reset_stage_times();
                     let r0 = sim.neighbours().rebuilds;
                     let t = Instant::now();

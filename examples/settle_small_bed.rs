@@ -12,11 +12,20 @@ mod bed;
 use std::time::Instant;
 
 fn main() {
-    let steps: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20_000);
+    let steps: u64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20_000);
     let (_, lx, ly, _) = bed::BEDS[0];
     let (_, soil, _) = bed::materials(0.0);
     let lattice = bed::own_lattice(lx, ly, soil, 12345);
-    let mut sim = match bed::build(lattice, lx, ly, 0.0, soilbin_dem::RollingModel::RelativeSpin) {
+    let mut sim = match bed::build(
+        lattice,
+        lx,
+        ly,
+        0.0,
+        soilbin_dem::RollingModel::RelativeSpin,
+    ) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
@@ -25,7 +34,10 @@ fn main() {
     };
     let n = sim.particles().len();
     let ts = sim.model().time_step;
-    println!("soil bed: {n} spheres, R 2.25–2.75 mm, bin {lx} × {ly} m, Δt = {:.3e} s = {:.3} T_R", ts.dt, ts.rayleigh_fraction);
+    println!(
+        "soil bed: {n} spheres, R 2.25–2.75 mm, bin {lx} × {ly} m, Δt = {:.3e} s = {:.3} T_R",
+        ts.dt, ts.rayleigh_fraction
+    );
     let t0 = Instant::now();
     let report = steps / 10;
     for k in 1..=steps {
@@ -50,7 +62,19 @@ fn main() {
     let floor = sim.wall_wrench(0);
     let weight: f64 = (0..n).map(|i| sim.particles().mass(i) * 9.81).sum();
     println!("bed surface {:.4} m, solid fraction {:.3}", surface, phi);
-    println!("floor carries {:.2} N of the {:.2} N weight (the side walls carry the rest by friction)", -floor.force.z, weight);
-    println!("{} neighbour rebuilds, {:.0} bytes per particle", sim.neighbours().rebuilds, sim.bytes_per_particle());
-    println!("{:.1} s wall time on {} threads: {:.2e} particle-steps/s", wall, rayon::current_num_threads(), n as f64 * steps as f64 / wall);
+    println!(
+        "floor carries {:.2} N of the {:.2} N weight (the side walls carry the rest by friction)",
+        -floor.force.z, weight
+    );
+    println!(
+        "{} neighbour rebuilds, {:.0} bytes per particle",
+        sim.neighbours().rebuilds,
+        sim.bytes_per_particle()
+    );
+    println!(
+        "{:.1} s wall time on {} threads: {:.2e} particle-steps/s",
+        wall,
+        rayon::current_num_threads(),
+        n as f64 * steps as f64 / wall
+    );
 }

@@ -18,9 +18,9 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 /// Rows (particles) per parallel task. Fixed, so that nothing depends on the thread count.
-pub(crate) const ROW_CHUNK: usize = 1024;
+pub(crate) const ROW_CHUNK: usize = 256;
 /// Pairs per parallel task.
-pub(crate) const PAIR_CHUNK: usize = 4096;
+pub(crate) const PAIR_CHUNK: usize = 1024;
 
 /// What a particle–particle contact produced this step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
