@@ -243,19 +243,7 @@ impl SimulationBuilder {
             timestep::resolve(self.time_step, t_r, t_c, self.reference_speed)?
         };
 
-        // Neighbour reach: the largest JKR gap for the largest particles.
-        let mut gap_pair: f64 = 0.0;
-        let mut gap_wall: f64 = 0.0;
-        for a in 0..nm {
-            for b in 0..nm {
-                if !(used[a] && used[b]) {
-                    continue;
-                }
-                let pp = table.get(a as u16, b as u16);
-                gap_pair = gap_pair.max(self.law.max_gap(0.5 * r_max, pp));
-                gap_wall = gap_wall.max(self.law.max_gap(r_max, pp));
-            }
-        }
+        let (gap_pair, gap_wall) = jkr_reach(&self.law, &table, r_max);
         let skin = self.skin.unwrap_or(0.4 * r_max);
         if !(particles.is_empty() || skin > 0.0 && skin.is_finite()) {
             return Err(DemError::InvalidParameter {
@@ -264,7 +252,7 @@ impl SimulationBuilder {
                 reason: "the Verlet skin must be positive (m)".into(),
             });
         }
-        let nb = Neighbours::new(skin, gap_pair * 1.001, gap_wall * 1.001);
+        let nb = Neighbours::new(skin, gap_pair, gap_wall);
         let model = Model {
             materials: self.materials,
             table,
@@ -288,6 +276,17 @@ impl SimulationBuilder {
         sim.evaluate_forces(0.0)?;
         Ok(sim)
     }
+}
+
+/// Largest JKR reach beyond contact (pair, wall) for particles up to `r_max`, with a 0.1 % margin;
+/// entries of unused material pairs are non-cohesive fillers and add nothing.
+fn jkr_reach(law: &ContactLaw, table: &PairTable, r_max: f64) -> (f64, f64) {
+    let (mut pair, mut wall): (f64, f64) = (0.0, 0.0);
+    for p in table.iter() {
+        pair = pair.max(law.max_gap(0.5 * r_max, p));
+        wall = wall.max(law.max_gap(r_max, p));
+    }
+    (pair * 1.001, wall * 1.001)
 }
 
 enum RollingModelCheck {
@@ -414,13 +413,7 @@ impl Simulation {
 
     fn refresh_reach(&mut self) {
         let r_max = self.particles.radius.iter().copied().fold(0.0, f64::max);
-        let (mut gp, mut gw): (f64, f64) = (0.0, 0.0);
-        for p in self.model.table.iter() {
-            gp = gp.max(self.model.law.max_gap(0.5 * r_max, p));
-            gw = gw.max(self.model.law.max_gap(r_max, p));
-        }
-        self.nb.gap_pair = gp * 1.001;
-        self.nb.gap_wall = gw * 1.001;
+        (self.nb.gap_pair, self.nb.gap_wall) = jkr_reach(&self.model.law, &self.model.table, r_max);
         self.nb.rebuild(&mut self.particles, &self.walls);
     }
 
