@@ -57,4 +57,7 @@ pub use material::{Interaction, Material, MaterialId, MaterialSet, PairParams};
 pub use particles::{ParticleSpec, Particles};
 pub use sim::{Diagnostics, Model, Simulation, SimulationBuilder, StageTimes};
 pub use timestep::{TimeStep, TimeStepInfo};
-pub use wall::{BoxInner, Plane, SurfacePoint, Wall, WallShape, Wrench};
+pub use wall::{
+    BoxInner, Cylinder, Disc, Funnel, Location, MeshReport, Motion, Plane, Pose, PrescribedMotion,
+    SurfacePoint, TriangleMesh, Wall, WallShape, Wrench,
+};

@@ -13,7 +13,7 @@
 
 use crate::contact::ContactHistory;
 use crate::particles::Particles;
-use crate::wall::Wall;
+use crate::wall::{SurfacePoint, Wall};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -97,6 +97,8 @@ pub struct WallContactList {
     pub history: Vec<ContactHistory>,
     /// Output of the last evaluation.
     pub out: Vec<WallOutput>,
+    /// Closest point of each candidate at the last evaluation (`None`: no contact).
+    pub geometry: Vec<Option<SurfacePoint>>,
 }
 
 impl WallContactList {
@@ -441,6 +443,7 @@ impl Neighbours {
             wl.wall.clear();
             wl.history.clear();
             wl.out.clear();
+            wl.geometry.clear();
             return;
         }
         wl.start[1..]
@@ -453,8 +456,7 @@ impl Neighbours {
                     let mut count = 0;
                     for w in walls {
                         buf.clear();
-                        w.shape
-                            .candidates(p.position[i], p.radius[i] + extra, &mut buf);
+                        w.candidates(p.position[i], p.radius[i] + extra, &mut buf);
                         count += buf.len() as u32;
                     }
                     *slot = count;
@@ -474,6 +476,8 @@ impl Neighbours {
         wl.history.resize(total, ContactHistory::default());
         wl.out.clear();
         wl.out.resize(total, WallOutput::default());
+        wl.geometry.clear();
+        wl.geometry.resize(total, None);
         let old = &self.old_walls;
         let perm = &self.perm;
         let start = &wl.start;
@@ -508,8 +512,7 @@ impl Neighbours {
                 let oi = old_index as usize;
                 for (wi, w) in walls.iter().enumerate() {
                     buf.clear();
-                    w.shape
-                        .candidates(p.position[i], p.radius[i] + extra, &mut buf);
+                    w.candidates(p.position[i], p.radius[i] + extra, &mut buf);
                     for &feat in &buf {
                         pa[k] = i as u32;
                         wa[k] = wi as u16;
@@ -540,7 +543,8 @@ impl Neighbours {
             + size_of::<u16>()
             + size_of::<u32>()
             + size_of::<ContactHistory>()
-            + size_of::<WallOutput>();
+            + size_of::<WallOutput>()
+            + size_of::<Option<SurfacePoint>>();
         let per_particle = 3 * size_of::<u32>()
             + size_of::<DVec3>()
             + 2 * size_of::<u32>()

@@ -8,7 +8,7 @@ use crate::neighbor::Neighbours;
 use crate::particles::{ParticleSpec, Particles};
 use crate::step::{self, ForceContext};
 use crate::timestep::{self, TimeStep, TimeStepInfo};
-use crate::wall::{Wall, Wrench};
+use crate::wall::{Motion, Pose, Wall, Wrench};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -171,6 +171,20 @@ impl SimulationBuilder {
                 });
             }
             used[w.material.0 as usize] = true;
+            if let Motion::Prescribed(m) = &w.motion {
+                m.validate().map_err(|e| match e {
+                    DemError::InvalidParameter {
+                        what,
+                        value,
+                        reason,
+                    } => DemError::InvalidParameter {
+                        what: format!("wall '{}': {what}", w.name),
+                        value,
+                        reason,
+                    },
+                    other => other,
+                })?;
+            }
         }
         if self.walls.len() > u16::MAX as usize {
             return Err(DemError::InvalidParameter {
@@ -266,13 +280,27 @@ impl SimulationBuilder {
             particles,
             walls: self.walls,
             wall_wrench: Vec::new(),
+            feature_forces: Vec::new(),
+            wall_ref: Vec::new(),
             nb,
             time: 0.0,
             steps: 0,
             times: StageTimes::default(),
         };
         sim.wall_wrench = vec![Wrench::default(); sim.walls.len()];
-        sim.nb.rebuild(&mut sim.particles, &sim.walls);
+        sim.feature_forces = sim
+            .walls
+            .iter()
+            .map(|w| {
+                if w.feature_totals {
+                    vec![DVec3::ZERO; w.shape.feature_count()]
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        sim.move_walls(0.0);
+        sim.rebuild_neighbours();
         sim.evaluate_forces(0.0)?;
         Ok(sim)
     }
@@ -312,6 +340,9 @@ pub struct Simulation {
     particles: Particles,
     walls: Vec<Wall>,
     wall_wrench: Vec<Wrench>,
+    feature_forces: Vec<Vec<DVec3>>,
+    /// Wall poses at the last neighbour rebuild.
+    wall_ref: Vec<Pose>,
     nb: Neighbours,
     time: f64,
     steps: u64,
@@ -336,13 +367,65 @@ impl Simulation {
     pub fn walls(&self) -> &[Wall] {
         &self.walls
     }
-    /// Mutable walls (velocity fields, torque points) between steps.
+    /// Mutable walls (velocity fields, torque points) between steps. Moving a wall by more than half
+    /// the skin this way needs [`Simulation::rebuild_neighbours`]; prefer
+    /// [`Simulation::set_wall_state`], which checks.
     pub fn walls_mut(&mut self) -> &mut [Wall] {
         &mut self.walls
     }
-    /// Wrench of the particles on wall `k` at the last step (torque about its torque point).
+    /// Wrench of the particles on wall `k` at the last step (torque about its torque point; use
+    /// [`Wrench::about`] for any other point).
     pub fn wall_wrench(&self, k: usize) -> Wrench {
         self.wall_wrench[k]
+    }
+    /// Force of the particles on each feature (triangle) of wall `k` at the last step, when the wall
+    /// keeps per-feature totals.
+    pub fn wall_feature_forces(&self, k: usize) -> Option<&[DVec3]> {
+        self.feature_forces
+            .get(k)
+            .filter(|f| !f.is_empty())
+            .map(|f| &f[..])
+    }
+    /// Sets the pose, origin velocity and angular velocity of wall `k` for the coming step's force
+    /// evaluation (time t + Δt): the seam for a wall driven by a multibody model. Errors for a wall with
+    /// a prescribed motion (which would overwrite it) and for non-finite values.
+    pub fn set_wall_state(
+        &mut self,
+        k: usize,
+        pose: Pose,
+        velocity: DVec3,
+        angular_velocity: DVec3,
+    ) -> DemResult<()> {
+        let len = self.walls.len();
+        let w = self.walls.get_mut(k).ok_or(DemError::UnknownIndex {
+            what: "wall",
+            index: k,
+            len,
+        })?;
+        if let Motion::Prescribed(_) = w.motion {
+            return Err(DemError::InvalidParameter {
+                what: format!("wall '{}' state", w.name),
+                value: f64::NAN,
+                reason: "the wall has a prescribed motion; give it Motion::Driven".into(),
+            });
+        }
+        let finite = pose.translation.is_finite()
+            && pose.rotation.is_finite()
+            && velocity.is_finite()
+            && angular_velocity.is_finite();
+        if !finite || (pose.rotation.length() - 1.0).abs() > 1e-6 {
+            return Err(DemError::InvalidParameter {
+                what: format!("wall '{}' state", w.name),
+                value: f64::NAN,
+                reason: "pose, velocity and angular velocity must be finite, the rotation a unit \
+                         quaternion"
+                    .into(),
+            });
+        }
+        w.pose = Pose::new(pose.rotation, pose.translation);
+        w.velocity = velocity;
+        w.angular_velocity = angular_velocity;
+        Ok(())
     }
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
@@ -414,13 +497,36 @@ impl Simulation {
     fn refresh_reach(&mut self) {
         let r_max = self.particles.radius.iter().copied().fold(0.0, f64::max);
         (self.nb.gap_pair, self.nb.gap_wall) = jkr_reach(&self.model.law, &self.model.table, r_max);
-        self.nb.rebuild(&mut self.particles, &self.walls);
+        self.rebuild_neighbours();
     }
 
     /// Rebuilds the neighbour lists now (sorting the particles again), carrying every contact history.
-    /// Call after moving particles by more than half the skin between steps.
+    /// Call after moving particles or walls by more than half the skin between steps.
     pub fn rebuild_neighbours(&mut self) {
         self.nb.rebuild(&mut self.particles, &self.walls);
+        self.wall_ref.clear();
+        self.wall_ref.extend(self.walls.iter().map(|w| w.pose));
+    }
+
+    /// Puts every wall with a prescribed motion at its pose and velocity for time `t`.
+    fn move_walls(&mut self, t: f64) {
+        for w in &mut self.walls {
+            if let Motion::Prescribed(m) = &w.motion {
+                let (pose, v, omega) = m.state(&w.reference_pose, t);
+                w.pose = pose;
+                w.velocity = v;
+                w.angular_velocity = omega;
+            }
+        }
+    }
+
+    /// True when some wall surface moved more than half the skin since the last rebuild.
+    fn walls_moved(&self) -> bool {
+        let limit = 0.5 * self.nb.skin;
+        self.walls
+            .iter()
+            .zip(&self.wall_ref)
+            .any(|(w, r)| w.displacement_bound(r, &w.pose) > limit)
     }
 
     /// Advances one step. On instability the state is left as detected and the error says which particle.
@@ -435,8 +541,9 @@ impl Simulation {
         if disp2.is_nan() {
             return Err(self.non_finite());
         }
-        if disp2 > self.nb.trigger_squared() {
-            self.nb.rebuild(&mut self.particles, &self.walls);
+        self.move_walls(self.time);
+        if disp2 > self.nb.trigger_squared() || self.walls_moved() {
+            self.rebuild_neighbours();
         }
         self.times.rebuild += t1.elapsed();
         self.evaluate_forces(dt)
@@ -463,7 +570,12 @@ impl Simulation {
         let pair_peak = step::pair_forces(ctx, &self.particles, &mut self.nb);
         let t1 = Instant::now();
         let wall_peak = step::wall_forces(ctx, &self.particles, &self.walls, &mut self.nb);
-        step::wall_wrenches(&self.walls, &self.nb, &mut self.wall_wrench);
+        step::wall_wrenches(
+            &self.walls,
+            &self.nb,
+            &mut self.wall_wrench,
+            &mut self.feature_forces,
+        );
         let t2 = Instant::now();
         let bad = step::gather_kick(&mut self.particles, &self.nb, self.model.gravity, dt);
         let t3 = Instant::now();

@@ -1,44 +1,11 @@
-//! Walls: geometry that particles touch and that accumulates the particles' wrench.
-//!
-//! A wall is a [`WallShape`] (which features may touch a sphere, and the closest point on each), a
-//! material, its velocity field and the point its torque is reported about. The contact kernel sees only
-//! a closest point, a normal and the wall's velocity at that point, so triangle meshes and moving bodies
-//! are new shapes and new motions, not new kernels.
+//! Flat analytic walls: the infinite plane (a half-space) and the inner faces of a box.
 
-use crate::material::MaterialId;
+use super::{Location, SurfacePoint, WallShape};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use std::fmt;
-
-/// The closest point of a wall feature to a sphere centre.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SurfacePoint {
-    /// Closest point on the surface (m).
-    pub point: DVec3,
-    /// Unit normal from the surface towards the sphere centre.
-    pub normal: DVec3,
-    /// Distance of the centre from the surface along `normal` (m); the overlap is R − distance.
-    pub distance: f64,
-}
-
-/// A wall geometry: a set of features (faces, edges, …) with closest-point queries.
-pub trait WallShape: Send + Sync + fmt::Debug {
-    /// Appends to `out` the features whose surface may lie within `reach` of `centre`.
-    fn candidates(&self, centre: DVec3, reach: f64, out: &mut Vec<u32>);
-    /// Closest point of `feature` to `centre`, or `None` when the feature cannot touch it.
-    fn closest(&self, feature: u32, centre: DVec3) -> Option<SurfacePoint>;
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn WallShape>;
-}
-
-impl Clone for Box<dyn WallShape> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
-}
 
 /// An infinite plane: a half-space whose surface passes through `point` with outward `normal`
-/// (particles live on the side the normal points to).
+/// (particles live on the side the normal points to). Torque is reported about `point`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Plane {
     /// A point of the plane.
@@ -70,7 +37,17 @@ impl WallShape for Plane {
             point: centre - d * self.normal,
             normal: self.normal,
             distance: d,
+            location: Location::Face,
         })
+    }
+    fn bounding_radius(&self) -> f64 {
+        f64::INFINITY
+    }
+    fn symmetry_axis(&self) -> Option<(DVec3, DVec3)> {
+        Some((self.point, self.normal))
+    }
+    fn default_torque_point(&self) -> DVec3 {
+        self.point
     }
     fn clone_box(&self) -> Box<dyn WallShape> {
         Box::new(*self)
@@ -82,6 +59,7 @@ pub const BOX_FACES: [&str; 6] = ["x_min", "x_max", "y_min", "y_max", "z_min", "
 
 /// The inner faces of an axis-aligned box (a soil bin), each a thin rectangular sheet; `open[k]` removes
 /// face k (a bin has `open[5] = true`). A sphere beyond a face's rim touches the rim edge or corner.
+/// Torque is reported about the centre of the floor (z min face).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoxInner {
     /// Lower corner (m).
@@ -145,77 +123,37 @@ impl WallShape for BoxInner {
                 point: p,
                 normal: n,
                 distance: d.abs(),
+                location: Location::Face,
             })
         } else {
-            let d = v.length();
-            if d == 0.0 {
-                return None;
-            }
-            Some(SurfacePoint {
-                point: p,
-                normal: v / d,
-                distance: d,
-            })
+            SurfacePoint::towards(centre, p, Location::Edge(0))
         }
     }
 
+    fn feature_count(&self) -> usize {
+        6
+    }
+    fn bounding_radius(&self) -> f64 {
+        let mut r: f64 = 0.0;
+        for k in 0..8 {
+            let c = DVec3::new(
+                if k & 1 == 0 { self.min.x } else { self.max.x },
+                if k & 2 == 0 { self.min.y } else { self.max.y },
+                if k & 4 == 0 { self.min.z } else { self.max.z },
+            );
+            r = r.max(c.length());
+        }
+        r
+    }
+    fn default_torque_point(&self) -> DVec3 {
+        DVec3::new(
+            0.5 * (self.min.x + self.max.x),
+            0.5 * (self.min.y + self.max.y),
+            self.min.z,
+        )
+    }
     fn clone_box(&self) -> Box<dyn WallShape> {
         Box::new(*self)
-    }
-}
-
-/// Force and torque (about a named point).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Wrench {
-    /// Force (N).
-    pub force: DVec3,
-    /// Torque about the wall's reference point (N·m).
-    pub torque: DVec3,
-}
-
-/// A wall: shape, material, rigid velocity field and torque reference point.
-#[derive(Debug, Clone)]
-pub struct Wall {
-    /// Name, for diagnostics and logs.
-    pub name: String,
-    /// Geometry.
-    pub shape: Box<dyn WallShape>,
-    /// Material (mixes with the particle's like a particle would).
-    pub material: MaterialId,
-    /// Point the torque is taken about (m).
-    pub torque_point: DVec3,
-    /// Velocity of the point `origin` (m/s).
-    pub velocity: DVec3,
-    /// Angular velocity about `origin` (rad/s).
-    pub angular_velocity: DVec3,
-    /// Reference point of the velocity field.
-    pub origin: DVec3,
-}
-
-impl Wall {
-    /// A fixed wall with its torque taken about the origin.
-    pub fn fixed(name: &str, shape: impl WallShape + 'static, material: MaterialId) -> Self {
-        Wall {
-            name: name.to_string(),
-            shape: Box::new(shape),
-            material,
-            torque_point: DVec3::ZERO,
-            velocity: DVec3::ZERO,
-            angular_velocity: DVec3::ZERO,
-            origin: DVec3::ZERO,
-        }
-    }
-
-    /// Sets the torque reference point.
-    pub fn with_torque_point(mut self, p: DVec3) -> Self {
-        self.torque_point = p;
-        self
-    }
-
-    /// Rigid velocity of the wall material at point `p`: v + ω × (p − origin).
-    #[inline(always)]
-    pub fn velocity_at(&self, p: DVec3) -> DVec3 {
-        self.velocity + self.angular_velocity.cross(p - self.origin)
     }
 }
 
