@@ -39,6 +39,19 @@ pub enum DemError {
     },
     /// The run went unstable; the state is left as it was when detected.
     Unstable(Instability),
+    /// A particle factory could not place what it was asked for.
+    Insertion {
+        /// The factory's name.
+        factory: String,
+        /// What was asked for, with its unit (`2000 particles`, `1.5 kg`).
+        requested: String,
+        /// Particles placed before it gave up.
+        fitted: u64,
+        /// Mass placed before it gave up (kg).
+        fitted_mass: f64,
+        /// Why.
+        reason: String,
+    },
 }
 
 /// Diagnosis of an unstable run.
@@ -103,6 +116,17 @@ impl fmt::Display for DemError {
                 write!(f, "time step {step:e} s refused: {reason}")
             }
             DemError::Unstable(i) => write!(f, "{i}"),
+            DemError::Insertion {
+                factory,
+                requested,
+                fitted,
+                fitted_mass,
+                reason,
+            } => write!(
+                f,
+                "factory '{factory}' could not insert {requested}: only {fitted} particles \
+                 ({fitted_mass:.6e} kg) fitted; {reason}"
+            ),
         }
     }
 }

@@ -40,6 +40,7 @@
 
 pub mod contact;
 pub mod error;
+pub mod factory;
 pub mod material;
 pub mod neighbor;
 pub mod particles;
@@ -53,6 +54,7 @@ pub use contact::{
     TangentialModel,
 };
 pub use error::{DemError, DemResult, Instability, InstabilityCause};
+pub use factory::{Amount, Factory, FactoryState, RadiusDistribution, Region, Rng, Schedule};
 pub use material::{Interaction, Material, MaterialId, MaterialSet, PairParams};
 pub use particles::{ParticleSpec, Particles};
 pub use sim::{Diagnostics, Model, Simulation, SimulationBuilder, StageTimes};

@@ -78,7 +78,7 @@ pub struct WallOutput {
     pub rolling: f64,
     /// Torque on the wall about the contact point (pairwise rolling models only).
     pub wall_torque: DVec3,
-    /// Contact point (m).
+    /// Contact point: the middle of the overlap, x_i − (R_i − δ/2) n (m).
     pub point: DVec3,
 }
 

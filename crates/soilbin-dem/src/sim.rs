@@ -3,6 +3,7 @@
 
 use crate::contact::ContactLaw;
 use crate::error::{DemError, DemResult, Instability, InstabilityCause};
+use crate::factory::{Factory, FactoryState};
 use crate::material::{effective_youngs, MaterialSet, PairTable};
 use crate::neighbor::Neighbours;
 use crate::particles::{ParticleSpec, Particles};
@@ -88,6 +89,7 @@ pub struct SimulationBuilder {
     overlap_bound: f64,
     particles: Vec<ParticleSpec>,
     walls: Vec<Wall>,
+    factories: Vec<Factory>,
 }
 
 impl SimulationBuilder {
@@ -103,6 +105,7 @@ impl SimulationBuilder {
             overlap_bound: 0.5,
             particles: Vec::new(),
             walls: Vec::new(),
+            factories: Vec::new(),
         }
     }
     /// Sets the contact law.
@@ -150,6 +153,11 @@ impl SimulationBuilder {
         self.walls.push(w);
         self
     }
+    /// Adds a particle factory (an all-at-once factory due at time 0 inserts during `build`).
+    pub fn factory(mut self, f: Factory) -> Self {
+        self.factories.push(f);
+        self
+    }
 
     /// Validates and builds; evaluates the initial forces.
     pub fn build(self) -> DemResult<Simulation> {
@@ -186,6 +194,18 @@ impl SimulationBuilder {
                 })?;
             }
         }
+        for f in &self.factories {
+            f.validate()?;
+            let m = f.material.0 as usize;
+            if m >= nm {
+                return Err(DemError::UnknownIndex {
+                    what: "factory material",
+                    index: m,
+                    len: nm,
+                });
+            }
+            used[m] = true;
+        }
         if self.walls.len() > u16::MAX as usize {
             return Err(DemError::InvalidParameter {
                 what: "wall count".into(),
@@ -216,16 +236,24 @@ impl SimulationBuilder {
             });
         }
 
-        // Time step: the smallest Rayleigh time and Hertz contact time over the particles.
+        // Time step: the smallest Rayleigh time and Hertz contact time over the particles and every
+        // radius a factory may insert.
+        let mut sizes: Vec<(f64, u16)> = (0..particles.len())
+            .map(|i| (particles.radius[i], particles.material[i]))
+            .collect();
+        for f in &self.factories {
+            let (lo, hi) = f.radius.range();
+            sizes.push((lo, f.material.0));
+            sizes.push((hi, f.material.0));
+        }
         let (mut t_r, mut t_c) = (f64::INFINITY, f64::INFINITY);
         let mut r_max: f64 = 0.0;
-        for i in 0..particles.len() {
+        for &(r, mat) in &sizes {
             let m = self
                 .materials
-                .get(crate::MaterialId(particles.material[i]))
+                .get(crate::MaterialId(mat))
                 .copied()
                 .unwrap_or(crate::Material::rigid(0.0));
-            let r = particles.radius[i];
             r_max = r_max.max(r);
             t_r = t_r.min(timestep::rayleigh_time(
                 r,
@@ -234,14 +262,15 @@ impl SimulationBuilder {
                 m.poisson,
             ));
             let e = effective_youngs(&m, &m);
+            let mass = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * m.density;
             t_c = t_c.min(timestep::hertz_contact_time(
-                0.5 * particles.mass(i),
+                0.5 * mass,
                 0.5 * r,
                 e,
                 self.reference_speed,
             ));
         }
-        let time_step = if particles.is_empty() {
+        let time_step = if sizes.is_empty() {
             let dt = match self.time_step {
                 TimeStep::Fixed(dt) => dt,
                 TimeStep::Rayleigh { .. } => 1e-5,
@@ -259,7 +288,7 @@ impl SimulationBuilder {
 
         let (gap_pair, gap_wall) = jkr_reach(&self.law, &table, r_max);
         let skin = self.skin.unwrap_or(0.4 * r_max);
-        if !(particles.is_empty() || skin > 0.0 && skin.is_finite()) {
+        if !(sizes.is_empty() || skin > 0.0 && skin.is_finite()) {
             return Err(DemError::InvalidParameter {
                 what: "skin".into(),
                 value: skin,
@@ -282,6 +311,10 @@ impl SimulationBuilder {
             wall_wrench: Vec::new(),
             feature_forces: Vec::new(),
             wall_ref: Vec::new(),
+            factory_state: self.factories.iter().map(FactoryState::new).collect(),
+            factories: self.factories,
+            rolling: Vec::new(),
+            r_max,
             nb,
             time: 0.0,
             steps: 0,
@@ -300,6 +333,7 @@ impl SimulationBuilder {
             })
             .collect();
         sim.move_walls(0.0);
+        sim.insert_due(0.0)?;
         sim.rebuild_neighbours();
         sim.evaluate_forces(0.0)?;
         Ok(sim)
@@ -343,6 +377,12 @@ pub struct Simulation {
     feature_forces: Vec<Vec<DVec3>>,
     /// Wall poses at the last neighbour rebuild.
     wall_ref: Vec<Pose>,
+    factories: Vec<Factory>,
+    factory_state: Vec<FactoryState>,
+    /// Standard rolling torque applied to each particle at the last step and its total limit.
+    rolling: Vec<(DVec3, f64)>,
+    /// Largest radius present or to come from a factory (m).
+    r_max: f64,
     nb: Neighbours,
     time: f64,
     steps: u64,
@@ -488,6 +528,11 @@ impl Simulation {
             }
             used[w.material.0 as usize] = true;
         }
+        for f in &self.factories {
+            if let Some(u) = used.get_mut(f.material.0 as usize) {
+                *u = true;
+            }
+        }
         self.model.table = materials.mix(&used)?;
         self.model.materials = materials;
         self.refresh_reach();
@@ -495,7 +540,7 @@ impl Simulation {
     }
 
     fn refresh_reach(&mut self) {
-        let r_max = self.particles.radius.iter().copied().fold(0.0, f64::max);
+        let r_max = self.r_max;
         (self.nb.gap_pair, self.nb.gap_wall) = jkr_reach(&self.model.law, &self.model.table, r_max);
         self.rebuild_neighbours();
     }
@@ -529,9 +574,50 @@ impl Simulation {
             .any(|(w, r)| w.displacement_bound(r, &w.pose) > limit)
     }
 
+    /// The factories and what each has inserted so far.
+    pub fn factories(&self) -> impl Iterator<Item = (&Factory, &FactoryState)> {
+        self.factories.iter().zip(&self.factory_state)
+    }
+
+    /// Runs every factory due at time `t`; returns how many particles were inserted. New particles
+    /// start with the force of gravity (they touch nothing).
+    fn insert_due(&mut self, t: f64) -> DemResult<usize> {
+        let mut added = 0;
+        for k in 0..self.factories.len() {
+            if self.factory_state[k].done {
+                continue;
+            }
+            let f = &self.factories[k];
+            let density = self
+                .model
+                .materials
+                .get(f.material)
+                .map(|m| m.density)
+                .unwrap_or(f64::NAN);
+            let specs = crate::factory::insert(
+                f,
+                &mut self.factory_state[k],
+                t,
+                density,
+                (&self.particles.position, &self.particles.radius),
+                &self.walls,
+            )?;
+            for spec in &specs {
+                self.particles.push(spec, &self.model.materials)?;
+                let i = self.particles.len() - 1;
+                self.particles.force[i] = self.model.gravity / self.particles.inv_mass[i];
+            }
+            added += specs.len();
+        }
+        Ok(added)
+    }
+
     /// Advances one step. On instability the state is left as detected and the error says which particle.
     pub fn step(&mut self) -> DemResult<()> {
         let dt = self.model.time_step.dt;
+        if self.factory_state.iter().any(|s| !s.done) && self.insert_due(self.time)? > 0 {
+            self.rebuild_neighbours();
+        }
         let t0 = Instant::now();
         let disp2 = step::kick_drift(&mut self.particles, &self.nb.x_ref, dt);
         let t1 = Instant::now();
@@ -570,15 +656,25 @@ impl Simulation {
         let pair_peak = step::pair_forces(ctx, &self.particles, &mut self.nb);
         let t1 = Instant::now();
         let wall_peak = step::wall_forces(ctx, &self.particles, &self.walls, &mut self.nb);
+        let t2 = Instant::now();
+        self.rolling
+            .resize(self.particles.len(), (DVec3::ZERO, 0.0));
+        let bad = step::gather_kick(
+            &mut self.particles,
+            &self.nb,
+            self.model.gravity,
+            dt,
+            &mut self.rolling,
+        );
+        let t3 = Instant::now();
         step::wall_wrenches(
             &self.walls,
             &self.nb,
+            &self.rolling,
             &mut self.wall_wrench,
             &mut self.feature_forces,
         );
-        let t2 = Instant::now();
-        let bad = step::gather_kick(&mut self.particles, &self.nb, self.model.gravity, dt);
-        let t3 = Instant::now();
+        self.times.wall_forces += t3.elapsed();
         self.times.pair_forces += t1 - t0;
         self.times.wall_forces += t2 - t1;
         self.times.gather_kick += t3 - t2;

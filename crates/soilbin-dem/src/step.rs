@@ -331,7 +331,9 @@ impl WallRows<'_> {
                     torque: o.torque_i,
                     rolling: o.rolling_limit_i,
                     wall_torque: o.torque_j,
-                    point: sp.point,
+                    // where the particle's lever arm ℓ puts the force: the wall's torque is then
+                    // exactly the reaction of the particle's
+                    point: xi - li * n,
                 },
                 None => WallOutput::default(),
             };
@@ -342,9 +344,13 @@ impl WallRows<'_> {
 
 /// Stage 3c: the wrench of the particles on each wall, summed in contact order (deterministic), and
 /// the per-feature force totals of the walls that keep them.
+///
+/// With the Standard rolling model the torque a particle gets from its rolling limiter is shared among
+/// its contacts in proportion to their limits μ_r F_n ℓ; a wall contact's share reacts on the wall.
 pub(crate) fn wall_wrenches(
     walls: &[Wall],
     nb: &Neighbours,
+    rolling: &[(DVec3, f64)],
     wrench: &mut [Wrench],
     feature_forces: &mut [Vec<DVec3>],
 ) {
@@ -367,6 +373,12 @@ pub(crate) fn wall_wrenches(
         let w = &mut wrench[wi];
         w.force += f;
         w.torque += (o.point - w.point).cross(f) + o.wall_torque;
+        if o.rolling > 0.0 {
+            let (tr, limit) = rolling[wl.particle[k] as usize];
+            if limit > 0.0 {
+                w.torque -= tr * (o.rolling / limit);
+            }
+        }
         if let Some(totals) = feature_forces.get_mut(wi).filter(|t| !t.is_empty()) {
             totals[wl.feature[k] as usize] += f;
         }
@@ -380,6 +392,7 @@ pub(crate) fn gather_kick(
     nb: &Neighbours,
     gravity: DVec3,
     dt: f64,
+    rolling: &mut [(DVec3, f64)],
 ) -> Option<usize> {
     let half = 0.5 * dt;
     let pl = &nb.pairs;
@@ -398,8 +411,9 @@ pub(crate) fn gather_kick(
         .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
         .zip(force.par_chunks_mut(ROW_CHUNK))
         .zip(torque.par_chunks_mut(ROW_CHUNK))
+        .zip(rolling.par_chunks_mut(ROW_CHUNK))
         .enumerate()
-        .map(|(ch, (((v, w), f), t))| {
+        .map(|(ch, ((((v, w), f), t), roll))| {
             let base = ch * ROW_CHUNK;
             let mut bad = None;
             for k in 0..v.len() {
@@ -427,7 +441,11 @@ pub(crate) fn gather_kick(
                     limit += o.rolling;
                 }
                 if limit > 0.0 {
-                    ti += standard_torque(limit, w[k], ti, inv_inertia[i], dt);
+                    let tr = standard_torque(limit, w[k], ti, inv_inertia[i], dt);
+                    roll[k] = (tr, limit);
+                    ti += tr;
+                } else {
+                    roll[k] = (DVec3::ZERO, 0.0);
                 }
                 f[k] = fi;
                 t[k] = ti;

@@ -13,8 +13,10 @@
 //!   highest-id triangle that holds it;
 //!
 //! then per particle and step ([`WallShape::resolve`]):
-//! - a face contact beats an edge or vertex contact of a triangle that shares that feature, and an edge
-//!   contact beats a vertex contact on it (LETHE's filter, which also covers concave corners);
+//! - a face contact beats an edge or vertex contact whose point lies in the face's plane (a triangle
+//!   sharing that edge or a coplanar neighbour: the face's overlap already holds that point), and an
+//!   edge contact beats a vertex contact on it (LETHE's filter, generalised; it covers the ridge beside
+//!   a face, the concave corner and the boundary of a flat patch alike);
 //! - a new face contact takes the history of a contact with a coplanar triangle that ended this step, so
 //!   the tangential spring survives a sphere sliding across triangle boundaries.
 //!
@@ -359,16 +361,27 @@ impl WallShape for TriangleMesh {
             return;
         }
         let tri = |k: usize| &self.tris[features[k] as usize];
+        let tol = 1e-9 * self.scale;
+        // an edge or vertex point lying in the plane of an accepted face contact is already inside
+        // that face's (infinite-plane) overlap: the face covers it
+        let in_face_plane = |points: &[Option<SurfacePoint>], k: usize, q: DVec3| {
+            (0..n).any(|j| {
+                j != k
+                    && points[j].is_some_and(|pj| {
+                        pj.location == Location::Face && (q - pj.point).dot(pj.normal).abs() <= tol
+                    })
+            })
+        };
         // vertices first (against the unfiltered faces and edges), then edges (against faces)
         for k in 0..n {
-            let Some(Location::Vertex(v)) = points[k].map(|p| p.location) else {
+            let Some(pk) = points[k] else { continue };
+            let Location::Vertex(v) = pk.location else {
                 continue;
             };
             let id = tri(k).ids[v as usize];
-            let covered = (0..n).any(|j| {
+            let on_edge = (0..n).any(|j| {
                 j != k
                     && match points[j].map(|p| p.location) {
-                        Some(Location::Face) => tri(j).ids.contains(&id),
                         Some(Location::Edge(e)) => {
                             let (a, b) = edge_ids(tri(j), e);
                             a == id || b == id
@@ -376,22 +389,13 @@ impl WallShape for TriangleMesh {
                         _ => false,
                     }
             });
-            if covered {
+            if on_edge || in_face_plane(points, k, pk.point) {
                 points[k] = None;
             }
         }
         for k in 0..n {
-            let Some(Location::Edge(e)) = points[k].map(|p| p.location) else {
-                continue;
-            };
-            let (a, b) = edge_ids(tri(k), e);
-            let covered = (0..n).any(|j| {
-                j != k
-                    && points[j].map(|p| p.location) == Some(Location::Face)
-                    && tri(j).ids.contains(&a)
-                    && tri(j).ids.contains(&b)
-            });
-            if covered {
+            let Some(pk) = points[k] else { continue };
+            if matches!(pk.location, Location::Edge(_)) && in_face_plane(points, k, pk.point) {
                 points[k] = None;
             }
         }
