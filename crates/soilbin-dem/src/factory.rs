@@ -256,7 +256,10 @@ impl RadiusDistribution {
             }
             RadiusDistribution::MassFractions(t) => {
                 let sum: f64 = t.iter().map(|c| c.1).sum();
-                if t.is_empty() || t.iter().any(|c| c.1.is_nan() || c.1 < 0.0) || (sum - 1.0).abs() > 1e-6 {
+                if t.is_empty()
+                    || t.iter().any(|c| c.1.is_nan() || c.1 < 0.0)
+                    || (sum - 1.0).abs() > 1e-6
+                {
                     return bad(
                         "mass fractions",
                         sum,
