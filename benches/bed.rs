@@ -125,6 +125,40 @@ pub fn own_lattice(lx: f64, ly: f64, soil: MaterialId, seed: u64) -> Vec<Particl
     out
 }
 
+/// What holds the bed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BedWalls {
+    /// Floor and four side planes (the peers' `wall/gran` planes).
+    Planes,
+    /// The analytic inner faces of an open box of this height (m).
+    Box(f64),
+    /// The same bin as a triangle mesh of square cells of about this edge (m), and this height (m).
+    Mesh { cell: f64, height: f64 },
+}
+
+/// A bin's floor and four sides as one triangle mesh, each face cut into square-ish cells.
+pub fn bin_mesh(lx: f64, ly: f64, h: f64, cell: f64) -> TriangleMesh {
+    let mut t = Vec::new();
+    let mut face = |o: DVec3, u: DVec3, v: DVec3| {
+        let nu = (u.length() / cell).ceil().max(1.0) as usize;
+        let nv = (v.length() / cell).ceil().max(1.0) as usize;
+        let p = |i: usize, j: usize| o + u * (i as f64 / nu as f64) + v * (j as f64 / nv as f64);
+        for i in 0..nu {
+            for j in 0..nv {
+                t.push([p(i, j), p(i + 1, j), p(i + 1, j + 1)]);
+                t.push([p(i, j), p(i + 1, j + 1), p(i, j + 1)]);
+            }
+        }
+    };
+    let (x, y, z) = (DVec3::X * lx, DVec3::Y * ly, DVec3::Z * h);
+    face(DVec3::ZERO, x, y);
+    face(DVec3::ZERO, x, z);
+    face(y, x, z);
+    face(DVec3::ZERO, y, z);
+    face(x, y, z);
+    TriangleMesh::from_triangles(&t).expect("bin mesh").0
+}
+
 /// The bed: floor and four side planes (the peers' `wall/gran` planes), gravity −9.81 z.
 pub fn build(
     particles: Vec<ParticleSpec>,
@@ -132,6 +166,18 @@ pub fn build(
     ly: f64,
     gamma: f64,
     rolling: RollingModel,
+) -> DemResult<Simulation> {
+    build_with(particles, lx, ly, gamma, rolling, BedWalls::Planes)
+}
+
+/// The bed held by `walls`.
+pub fn build_with(
+    particles: Vec<ParticleSpec>,
+    lx: f64,
+    ly: f64,
+    gamma: f64,
+    rolling: RollingModel,
+    walls: BedWalls,
 ) -> DemResult<Simulation> {
     let (mats, _, wall) = materials(gamma);
     let planes = [
@@ -150,8 +196,22 @@ pub fn build(
         .time_step(TimeStep::Fixed(DT))
         .skin(SKIN)
         .particles(particles);
-    for (name, p, n) in planes {
-        b = b.wall(Wall::fixed(name, Plane::new(p, n), wall));
+    match walls {
+        BedWalls::Planes => {
+            for (name, p, n) in planes {
+                b = b.wall(Wall::fixed(name, Plane::new(p, n), wall));
+            }
+        }
+        BedWalls::Box(h) => {
+            b = b.wall(Wall::fixed(
+                "bin",
+                BoxInner::bin(DVec3::ZERO, DVec3::new(lx, ly, h)),
+                wall,
+            ));
+        }
+        BedWalls::Mesh { cell, height } => {
+            b = b.wall(Wall::fixed("bin mesh", bin_mesh(lx, ly, height, cell), wall));
+        }
     }
     b.build()
 }
