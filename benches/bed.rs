@@ -210,7 +210,11 @@ pub fn build_with(
             ));
         }
         BedWalls::Mesh { cell, height } => {
-            b = b.wall(Wall::fixed("bin mesh", bin_mesh(lx, ly, height, cell), wall));
+            b = b.wall(Wall::fixed(
+                "bin mesh",
+                bin_mesh(lx, ly, height, cell),
+                wall,
+            ));
         }
     }
     b.build()

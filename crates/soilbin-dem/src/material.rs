@@ -315,6 +315,14 @@ impl MaterialSet {
     /// Mixes every pair into a table; `used[k]` says whether material k is in use, and every pair of
     /// used materials must have an interaction.
     pub fn mix(&self, used: &[bool]) -> DemResult<PairTable> {
+        self.mix_for(used, &[])
+    }
+
+    /// Mixes every pair into a table; a pair needs an interaction when it can touch: both materials in
+    /// use and at least one of them a particle material (`particle[k]`); two materials used only by
+    /// walls (`wall[k]`) never meet.
+    pub fn mix_for(&self, particle: &[bool], wall: &[bool]) -> DemResult<PairTable> {
+        let is = |v: &[bool], k: usize| v.get(k).copied().unwrap_or(false);
         let n = self.materials.len();
         let mut params = vec![None; n * n];
         for a in 0..n {
@@ -327,8 +335,9 @@ impl MaterialSet {
                             &inter,
                         ))
                     }
-                    None if used.get(a).copied().unwrap_or(false)
-                        && used.get(b).copied().unwrap_or(false) =>
+                    None if (is(particle, a) || is(wall, a))
+                        && (is(particle, b) || is(wall, b))
+                        && (is(particle, a) || is(particle, b)) =>
                     {
                         return Err(DemError::MissingInteraction {
                             a: a.min(b),

@@ -170,6 +170,7 @@ impl SimulationBuilder {
         for &m in &particles.material {
             used[m as usize] = true;
         }
+        let mut wall_used = vec![false; nm];
         for w in &self.walls {
             if w.material.0 as usize >= nm {
                 return Err(DemError::UnknownIndex {
@@ -178,7 +179,7 @@ impl SimulationBuilder {
                     len: nm,
                 });
             }
-            used[w.material.0 as usize] = true;
+            wall_used[w.material.0 as usize] = true;
             if let Motion::Prescribed(m) = &w.motion {
                 m.validate().map_err(|e| match e {
                     DemError::InvalidParameter {
@@ -213,7 +214,7 @@ impl SimulationBuilder {
                 reason: "at most 65535 walls".into(),
             });
         }
-        let table = self.materials.mix(&used)?;
+        let table = self.materials.mix_for(&used, &wall_used)?;
         if let RollingModelCheck::Bad(reason) = check_law(&self.law) {
             return Err(DemError::InvalidParameter {
                 what: "contact law".into(),
@@ -315,6 +316,7 @@ impl SimulationBuilder {
             factories: self.factories,
             rolling: Vec::new(),
             r_max,
+            max_overlap: 0.0,
             nb,
             time: 0.0,
             steps: 0,
@@ -383,6 +385,8 @@ pub struct Simulation {
     rolling: Vec<(DVec3, f64)>,
     /// Largest radius present or to come from a factory (m).
     r_max: f64,
+    /// Largest overlap / radius at the last evaluation.
+    max_overlap: f64,
     nb: Neighbours,
     time: f64,
     steps: u64,
@@ -467,6 +471,10 @@ impl Simulation {
         w.angular_velocity = angular_velocity;
         Ok(())
     }
+    /// Largest overlap divided by the (smaller) radius at the last step, over pairs and walls.
+    pub fn max_overlap_ratio(&self) -> f64 {
+        self.max_overlap
+    }
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
         self.time
@@ -508,6 +516,7 @@ impl Simulation {
     /// Replaces the interactions (mixing again), e.g. to switch surface energy on after settling.
     pub fn set_materials(&mut self, materials: MaterialSet) -> DemResult<()> {
         let mut used = vec![false; materials.len()];
+        let mut wall_used = vec![false; materials.len()];
         for &m in &self.particles.material {
             if m as usize >= used.len() {
                 return Err(DemError::UnknownIndex {
@@ -526,14 +535,14 @@ impl Simulation {
                     len: used.len(),
                 });
             }
-            used[w.material.0 as usize] = true;
+            wall_used[w.material.0 as usize] = true;
         }
         for f in &self.factories {
             if let Some(u) = used.get_mut(f.material.0 as usize) {
                 *u = true;
             }
         }
-        self.model.table = materials.mix(&used)?;
+        self.model.table = materials.mix_for(&used, &wall_used)?;
         self.model.materials = materials;
         self.refresh_reach();
         Ok(())
@@ -681,6 +690,7 @@ impl Simulation {
         if bad.is_some() {
             return Err(self.non_finite());
         }
+        self.max_overlap = pair_peak.relative.max(wall_peak.relative).max(0.0);
         let bound = self.model.overlap_bound;
         if pair_peak.relative > bound {
             let k = pair_peak.index;

@@ -422,6 +422,9 @@ impl WallShape for TriangleMesh {
     fn feature_count(&self) -> usize {
         self.tris.len()
     }
+    fn triangles(&self) -> Option<Vec<[DVec3; 3]>> {
+        Some(self.tris.iter().map(|t| t.v).collect())
+    }
     fn bounding_radius(&self) -> f64 {
         self.radius
     }

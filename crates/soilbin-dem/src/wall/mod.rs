@@ -103,6 +103,11 @@ pub trait WallShape: Send + Sync + fmt::Debug {
     fn default_torque_point(&self) -> DVec3 {
         DVec3::ZERO
     }
+    /// The surface as triangles in the body frame, for drawing; `None` when the shape does not know
+    /// (the caller tessellates analytic shapes from their parameters).
+    fn triangles(&self) -> Option<Vec<[DVec3; 3]>> {
+        None
+    }
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn WallShape>;
 }

@@ -1,0 +1,143 @@
+//! Triangles to draw each geometry in its own frame (Foxglove's `/scene/geometry`): meshes as they are,
+//! analytic shapes tessellated from their scene parameters (48 segments around a circle, a plane as a
+//! 1 m square about its point).
+
+use crate::schema::ShapeDef;
+use glam::DVec3;
+use soilbin_dem::Wall;
+
+const SEGMENTS: usize = 48;
+
+/// The body-frame triangles of geometry `def`, built as `wall`.
+pub fn triangles(def: &ShapeDef, wall: &Wall) -> Vec<[DVec3; 3]> {
+    if let Some(t) = wall.shape.triangles() {
+        return t;
+    }
+    let mut t = Vec::new();
+    let quad = |t: &mut Vec<[DVec3; 3]>, a: DVec3, b: DVec3, c: DVec3, d: DVec3| {
+        t.push([a, b, c]);
+        t.push([a, c, d]);
+    };
+    let ring = |t: &mut Vec<[DVec3; 3]>, r0: f64, z0: f64, r1: f64, z1: f64| {
+        for k in 0..SEGMENTS {
+            let (a0, a1) = (
+                k as f64 / SEGMENTS as f64 * std::f64::consts::TAU,
+                (k + 1) as f64 / SEGMENTS as f64 * std::f64::consts::TAU,
+            );
+            let p = |r: f64, z: f64, a: f64| DVec3::new(r * a.cos(), r * a.sin(), z);
+            quad(
+                t,
+                p(r0, z0, a0),
+                p(r0, z0, a1),
+                p(r1, z1, a1),
+                p(r1, z1, a0),
+            );
+        }
+    };
+    match def {
+        ShapeDef::Plane { point, normal } => {
+            let c = DVec3::new(point.0, point.1, point.2);
+            let n = DVec3::new(normal.0, normal.1, normal.2).normalize();
+            let (u, v) = n.any_orthonormal_pair();
+            let h = 0.5;
+            quad(
+                &mut t,
+                c - h * u - h * v,
+                c + h * u - h * v,
+                c + h * u + h * v,
+                c - h * u + h * v,
+            );
+        }
+        ShapeDef::Box { min, max, open } => {
+            let (lo, hi) = (
+                DVec3::new(min.0, min.1, min.2),
+                DVec3::new(max.0, max.1, max.2),
+            );
+            let corner = |x: bool, y: bool, z: bool| {
+                DVec3::new(
+                    if x { hi.x } else { lo.x },
+                    if y { hi.y } else { lo.y },
+                    if z { hi.z } else { lo.z },
+                )
+            };
+            use crate::schema::BoxFace::*;
+            let faces = [
+                (
+                    XMin,
+                    [
+                        (false, false, false),
+                        (false, true, false),
+                        (false, true, true),
+                        (false, false, true),
+                    ],
+                ),
+                (
+                    XMax,
+                    [
+                        (true, false, false),
+                        (true, true, false),
+                        (true, true, true),
+                        (true, false, true),
+                    ],
+                ),
+                (
+                    YMin,
+                    [
+                        (false, false, false),
+                        (true, false, false),
+                        (true, false, true),
+                        (false, false, true),
+                    ],
+                ),
+                (
+                    YMax,
+                    [
+                        (false, true, false),
+                        (true, true, false),
+                        (true, true, true),
+                        (false, true, true),
+                    ],
+                ),
+                (
+                    Bottom,
+                    [
+                        (false, false, false),
+                        (true, false, false),
+                        (true, true, false),
+                        (false, true, false),
+                    ],
+                ),
+                (
+                    Top,
+                    [
+                        (false, false, true),
+                        (true, false, true),
+                        (true, true, true),
+                        (false, true, true),
+                    ],
+                ),
+            ];
+            for (face, c) in faces {
+                if open.contains(&face) {
+                    continue;
+                }
+                let p = c.map(|(x, y, z)| corner(x, y, z));
+                quad(&mut t, p[0], p[1], p[2], p[3]);
+            }
+        }
+        ShapeDef::Cylinder { radius, height, .. } => ring(&mut t, *radius, 0.0, *radius, *height),
+        ShapeDef::Cone {
+            outlet_radius,
+            top_radius,
+            height,
+            ..
+        } => ring(&mut t, *outlet_radius, 0.0, *top_radius, *height),
+        ShapeDef::Disc {
+            radius,
+            inner_radius,
+            ..
+        } => ring(&mut t, *inner_radius, 0.0, *radius, 0.0),
+        ShapeDef::Mesh { .. } => {}
+    }
+    t
+}

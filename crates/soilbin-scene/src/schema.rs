@@ -1,0 +1,516 @@
+//! The RON scene schema (`spec/scene-format.md`): field names are a contract, extended never renamed.
+//! Every struct denies unknown fields; every field the spec's examples do not show is optional with the
+//! default documented here and in `docs/scenes.md`.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A vector `(x, y, z)`.
+pub type V3 = (f64, f64, f64);
+
+fn gravity_default() -> V3 {
+    (0.0, 0.0, -9.81)
+}
+fn zero() -> V3 {
+    (0.0, 0.0, 0.0)
+}
+fn one() -> f64 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+
+/// A whole scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Used in logs and plots.
+    pub name: String,
+    /// Same scene and seed give the same bits, any thread count.
+    pub seed: u64,
+    /// Gravity vector (m/s²); default (0, 0, −9.81).
+    #[serde(default = "gravity_default")]
+    pub gravity: V3,
+    /// Time step and end.
+    pub time: Time,
+    /// Materials by name.
+    pub materials: BTreeMap<String, MaterialDef>,
+    /// One per unordered pair of materials that can touch.
+    #[serde(default)]
+    pub interactions: Vec<InteractionDef>,
+    /// Explicit particles (ids 0, 1, … in file order).
+    #[serde(default)]
+    pub particles: Vec<ParticleDef>,
+    /// Particle factories (ids after the explicit particles, factory by factory).
+    #[serde(default)]
+    pub factories: Vec<FactoryDef>,
+    /// Walls and bodies.
+    #[serde(default)]
+    pub geometries: Vec<GeometryDef>,
+    /// The transplanting mechanism for co-simulation (accepted by the schema; runs need issue 6).
+    #[serde(default)]
+    pub mechanism: Option<MechanismDef>,
+    /// A log to restart from (its last checkpoint), relative to the scene file's folder.
+    #[serde(default)]
+    pub start_from: Option<String>,
+    /// Contact-law options (extension; default: the spec's defaults).
+    #[serde(default)]
+    pub contact_model: ContactModelDef,
+    /// What to write.
+    pub output: Output,
+}
+
+/// Time stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Time {
+    /// `Fixed(seconds)` or `Rayleigh(fraction: f)`.
+    pub step: StepDef,
+    /// Absolute simulated end time (s).
+    pub end: f64,
+}
+
+/// The time-step rule.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum StepDef {
+    /// A fixed step (s).
+    Fixed(f64),
+    /// A fraction of the Rayleigh time of the smallest particle.
+    Rayleigh {
+        /// Fraction of T_R (0.2 is usual).
+        fraction: f64,
+    },
+}
+
+/// A material. Exactly one of `youngs_modulus` and `shear_modulus`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Material")]
+pub struct MaterialDef {
+    /// Density (kg/m³).
+    pub density: f64,
+    /// Young's modulus E (Pa).
+    #[serde(default)]
+    pub youngs_modulus: Option<f64>,
+    /// Shear modulus G (Pa).
+    #[serde(default)]
+    pub shear_modulus: Option<f64>,
+    /// Poisson's ratio ν.
+    pub poisson: f64,
+}
+
+/// The interaction of an unordered pair of materials.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Interaction")]
+pub struct InteractionDef {
+    /// The two material names.
+    pub between: (String, String),
+    /// Coefficient of restitution e, in (0, 1].
+    pub restitution: f64,
+    /// Sliding friction μ_s ≥ 0.
+    pub static_friction: f64,
+    /// Rolling friction μ_r ≥ 0.
+    pub rolling_friction: f64,
+    /// Surface energy γ (J/m², per surface); 0 = plain Hertz–Mindlin.
+    #[serde(default)]
+    pub surface_energy: f64,
+}
+
+/// An explicit particle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Particle")]
+pub struct ParticleDef {
+    /// Material name.
+    pub material: String,
+    /// Radius (m).
+    pub radius: f64,
+    /// Centre (m).
+    pub position: V3,
+    /// Velocity (m/s), default 0.
+    #[serde(default = "zero")]
+    pub velocity: V3,
+    /// Angular velocity (rad/s), default 0.
+    #[serde(default = "zero")]
+    pub angular_velocity: V3,
+}
+
+/// A particle factory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Factory")]
+pub struct FactoryDef {
+    /// Name, for messages.
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Where particles go.
+    pub region: RegionDef,
+    /// Radius distribution.
+    pub radius: RadiusDef,
+    /// Number of particles (exactly one of `count` and `mass`).
+    #[serde(default)]
+    pub count: Option<u64>,
+    /// Total mass (kg).
+    #[serde(default)]
+    pub mass: Option<f64>,
+    /// Simulated time insertion begins (s), default 0.
+    #[serde(default)]
+    pub start: f64,
+    /// Particles per second; `None` = all at once.
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// Kilograms per second, for a factory given by `mass` (extension).
+    #[serde(default)]
+    pub mass_rate: Option<f64>,
+    /// Initial velocity (m/s), default 0.
+    #[serde(default = "zero")]
+    pub velocity: V3,
+    /// Random centres tried per particle before giving up (extension), default 2000.
+    #[serde(default)]
+    pub attempts: Option<u32>,
+}
+
+/// A factory region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum RegionDef {
+    /// An axis-aligned box.
+    Box {
+        /// Lower corner (m).
+        min: V3,
+        /// Upper corner (m).
+        max: V3,
+    },
+    /// A solid cylinder.
+    Cylinder {
+        /// Centre of the base (m).
+        base: V3,
+        /// Axis direction.
+        axis: V3,
+        /// Radius (m).
+        radius: f64,
+        /// Height (m).
+        height: f64,
+    },
+}
+
+/// A radius distribution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum RadiusDef {
+    /// One radius (m).
+    Fixed(f64),
+    /// Uniform in [min, max] (m).
+    Uniform {
+        /// Smallest (m).
+        min: f64,
+        /// Largest (m).
+        max: f64,
+    },
+    /// Truncated normal (m).
+    Normal {
+        /// Mean (m).
+        mean: f64,
+        /// Standard deviation (m).
+        std: f64,
+        /// Smallest (m).
+        min: f64,
+        /// Largest (m).
+        max: f64,
+    },
+    /// Classes (radius m, mass fraction).
+    Table(Vec<(f64, f64)>),
+}
+
+/// A wall or body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Geometry")]
+pub struct GeometryDef {
+    /// Name (logs: `/geometry/<name>/…`).
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Shape.
+    pub shape: ShapeDef,
+    /// Motion, default `Fixed`.
+    #[serde(default)]
+    pub motion: MotionDef,
+    /// Point the torque is reported about (m, world frame at t = 0); default the shape's own point.
+    #[serde(default)]
+    pub torque_point: Option<V3>,
+    /// Keep per-triangle force totals (extension), default false.
+    #[serde(default)]
+    pub per_triangle_forces: bool,
+}
+
+/// A box face, for `Box(open: [...])`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BoxFace {
+    /// x min.
+    XMin,
+    /// x max.
+    XMax,
+    /// y min.
+    YMin,
+    /// y max.
+    YMax,
+    /// z min (floor).
+    Bottom,
+    /// z max (lid).
+    Top,
+}
+
+/// Geometry shapes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ShapeDef {
+    /// Infinite plane (half-space on the normal side).
+    Plane {
+        /// A point of the plane (m).
+        point: V3,
+        /// Normal towards the particles.
+        normal: V3,
+    },
+    /// Inner faces of an axis-aligned box.
+    Box {
+        /// Lower corner (m).
+        min: V3,
+        /// Upper corner (m).
+        max: V3,
+        /// Faces left open, default none.
+        #[serde(default)]
+        open: Vec<BoxFace>,
+    },
+    /// Lateral surface of a cylinder (two-sided).
+    Cylinder {
+        /// Centre of the base circle (m).
+        base: V3,
+        /// Axis direction.
+        axis: V3,
+        /// Radius (m).
+        radius: f64,
+        /// Height (m).
+        height: f64,
+        /// Particles inside (a drum) or outside (a shaft); documentation only, the sheet is
+        /// two-sided. Default true.
+        #[serde(default = "yes")]
+        inside: bool,
+    },
+    /// A cone frustum with an outlet: a funnel.
+    Cone {
+        /// Centre of the outlet circle (m).
+        outlet_center: V3,
+        /// Axis from the outlet towards the wide end.
+        axis: V3,
+        /// Outlet radius (m).
+        outlet_radius: f64,
+        /// Radius of the wide end (m).
+        top_radius: f64,
+        /// Height from the outlet to the wide end (m).
+        height: f64,
+    },
+    /// A flat disc or annulus (a plate, a gate).
+    Disc {
+        /// Centre (m).
+        center: V3,
+        /// Normal.
+        normal: V3,
+        /// Radius (m).
+        radius: f64,
+        /// Radius of the central hole (m), default 0.
+        #[serde(default)]
+        inner_radius: f64,
+    },
+    /// A triangle mesh from an STL file (binary or ASCII), relative to the scene file's folder.
+    Mesh {
+        /// The file.
+        stl: String,
+        /// File units to metres, default 1.
+        #[serde(default = "one")]
+        scale: f64,
+        /// Placement offset (m), default 0.
+        #[serde(default = "zero")]
+        offset: V3,
+    },
+}
+
+/// Geometry motion.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub enum MotionDef {
+    /// Never moves.
+    #[default]
+    Fixed,
+    /// Rotation and translation at constant speeds.
+    Prescribed {
+        /// Rotation axis direction, default (0, 0, 1).
+        #[serde(default)]
+        rotation_axis: Option<V3>,
+        /// A point of the axis (m), default the origin.
+        #[serde(default = "zero")]
+        rotation_center: V3,
+        /// Rotation speed (r/min), default 0.
+        #[serde(default)]
+        speed_rpm: f64,
+        /// Translation velocity (m/s), default 0.
+        #[serde(default = "zero")]
+        translation_velocity: V3,
+        /// Start time (s), default 0.
+        #[serde(default)]
+        start: f64,
+        /// Stop time (s), default never.
+        #[serde(default)]
+        stop: Option<f64>,
+    },
+    /// Pose and velocity from the multibody model.
+    Mechanism {
+        /// The body.
+        body: String,
+    },
+}
+
+/// Contact-law options (extension).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "ContactModel")]
+pub struct ContactModelDef {
+    /// `Standard` (EDEM, default), `RelativeSpin` or `Epsd(damping_ratio: η)`.
+    #[serde(default)]
+    pub rolling: RollingDef,
+}
+
+/// Rolling resistance model.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum RollingDef {
+    /// EDEM Standard.
+    #[default]
+    Standard,
+    /// EDEM RVD / LIGGGHTS CDT.
+    RelativeSpin,
+    /// Elastic–plastic spring–dashpot.
+    Epsd {
+        /// Viscous damping ratio.
+        damping_ratio: f64,
+    },
+}
+
+/// What to write.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// The MCAP log, relative to the scene file's folder.
+    pub mcap: String,
+    /// Particle frames every this many simulated seconds.
+    pub frame_every: f64,
+    /// Probes, wrenches, diagnostics every this many seconds; default every step.
+    #[serde(default)]
+    pub probe_every: Option<f64>,
+    /// Particle ids whose full state is logged.
+    #[serde(default)]
+    pub probes: Vec<u32>,
+    /// Checkpoints every this many seconds.
+    #[serde(default)]
+    pub checkpoint_every: Option<f64>,
+}
+
+/// The mechanism block (schema of `scene-format.md`; built by the mechanism crate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Mechanism")]
+pub struct MechanismDef {
+    /// Sun/carrier centre O (m).
+    pub center: V3,
+    /// Carrier axis.
+    pub axis: V3,
+    /// Carrier speed (r/min).
+    pub speed_rpm: f64,
+    /// Carrier angle at t = 0 (deg).
+    #[serde(default)]
+    pub start_angle_deg: f64,
+    /// Gear train.
+    pub gears: GearsDef,
+    /// The arm.
+    pub arm: ArmDef,
+    /// Drive model.
+    #[serde(default)]
+    pub drive: DriveDef,
+    /// Coupling with the soil.
+    #[serde(default)]
+    pub coupling: CouplingDef,
+}
+
+/// The gear train.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum GearsDef {
+    /// Modified elliptical gears.
+    ModifiedElliptical {
+        /// a (m).
+        semi_major_axis: f64,
+        /// k.
+        eccentricity: f64,
+        /// m.
+        deformation: f64,
+        /// n.
+        order: u32,
+        /// β (deg).
+        center_angle_deg: f64,
+        /// θ1_0 (deg).
+        sun_phase_deg: f64,
+        /// Pressure angle (deg).
+        #[serde(default)]
+        pressure_angle_deg: Option<f64>,
+        /// Face width (m).
+        #[serde(default)]
+        face_width: Option<f64>,
+    },
+}
+
+/// The transplanting arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Arm")]
+pub struct ArmDef {
+    /// L (m).
+    pub length: f64,
+    /// Φ0 (deg).
+    pub install_angle_deg: f64,
+    /// Shape.
+    pub shape: ArmShapeDef,
+}
+
+/// Arm geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ArmShapeDef {
+    /// Generated housing and claws.
+    Parametric {
+        /// Width (m).
+        width: f64,
+        /// Claw length (m).
+        claw_length: f64,
+    },
+    /// From CAD.
+    Stl {
+        /// File.
+        path: String,
+        /// Units to metres.
+        #[serde(default = "one")]
+        scale: f64,
+    },
+}
+
+/// Carrier drive.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub enum DriveDef {
+    /// Velocity motor.
+    Velocity {
+        /// Torque/speed slope (N·m·s).
+        damping: f64,
+        /// Torque limit (N·m).
+        max_torque: f64,
+    },
+    /// Exact constant speed.
+    #[default]
+    Kinematic,
+}
+
+/// Soil–mechanism coupling.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub enum CouplingDef {
+    /// Soil forces act on the mechanism.
+    #[default]
+    TwoWay,
+    /// The arm moves; soil forces do not act back.
+    Kinematic,
+}
