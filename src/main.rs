@@ -1,6 +1,8 @@
 //! The `soilbin` command line: parse arguments, load a scene, drive a run with a progress bar, map
 //! errors to exit codes (0 done, 1 the run failed or was stopped, 2 bad input).
 
+mod checkpoint;
+
 use clap::{Parser, Subcommand};
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -9,7 +11,7 @@ use soilbin_log::{
     DiagnosticsRecord, GeometryMesh, LogWriter, ParticleFrame, Placement, ProbeRecord, RunInfo,
     WrenchRecord,
 };
-use soilbin_scene::{Built, LoadedScene};
+use soilbin_scene::{Built, LoadedScene, SceneError, Seg};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,10 +50,20 @@ enum Command {
         /// The scene file (RON).
         scene: PathBuf,
     },
-    /// Summarise a log: scene, simulated span, topics and message counts.
+    /// Summarise a log (scene, simulated span, topics and counts, final diagnostics), export a JSON
+    /// topic to CSV, or the particle frames to VTK for ParaView.
     Replay {
         /// The MCAP log.
         log: PathBuf,
+        /// A JSON topic to export (with --csv).
+        #[arg(long)]
+        topic: Option<String>,
+        /// Write the topic as CSV here.
+        #[arg(long, requires = "topic")]
+        csv: Option<PathBuf>,
+        /// Write the particle frames as .vtp files plus a .pvd series into this folder.
+        #[arg(long)]
+        vtk: Option<PathBuf>,
     },
 }
 
@@ -65,7 +77,12 @@ fn main() -> ExitCode {
             quiet,
         } => run(&scene, out, threads, quiet),
         Command::Check { scene } => check(&scene),
-        Command::Replay { log } => replay(&log),
+        Command::Replay {
+            log,
+            topic,
+            csv,
+            vtk,
+        } => replay(&log, topic, csv, vtk),
     }
 }
 
@@ -74,14 +91,55 @@ fn load(scene: &Path) -> Result<(LoadedScene, Built), ExitCode> {
         eprintln!("{e}");
         ExitCode::from(2)
     })?;
-    let built = soilbin_scene::build(&ls).map_err(|e| {
+    let mut built = soilbin_scene::build(&ls).map_err(|e| {
         eprintln!("{e}");
         ExitCode::from(2)
     })?;
     for w in &built.warnings {
         eprintln!("warning: {w}");
     }
+    if let Some(from) = &ls.scene.start_from {
+        restore(&ls, from, &mut built.sim).map_err(|e| {
+            eprintln!("{e}");
+            ExitCode::from(2)
+        })?;
+    }
     Ok((ls, built))
+}
+
+/// Continues from the last checkpoint in log `from` (relative to the scene's folder).
+fn restore(ls: &LoadedScene, from: &str, sim: &mut Simulation) -> Result<(), SceneError> {
+    let at =
+        |msg: String| SceneError::at(&ls.path, &ls.text, &[Seg::Key("start_from".into())], msg);
+    let path = ls.resolve(from);
+    let read =
+        soilbin_log::read_messages(&path, &["/checkpoint"]).map_err(|e| at(e.to_string()))?;
+    if let Some(d) = &read.damage {
+        eprintln!(
+            "warning: {}: {d}; using the last intact checkpoint",
+            path.display()
+        );
+    }
+    let last = read.messages.last().ok_or_else(|| {
+        at(format!(
+            "the log {} holds no checkpoint (set output.checkpoint_every, or let the run finish)",
+            path.display()
+        ))
+    })?;
+    let state = checkpoint::decode(&last.data, &ls.scene)
+        .map_err(|e| at(format!("{}: {e}", path.display())))?;
+    if state.time >= ls.scene.time.end {
+        return Err(SceneError::at(
+            &ls.path,
+            &ls.text,
+            &[Seg::Key("time".into()), Seg::Key("end".into())],
+            format!(
+                "expected an end time after the checkpoint's t = {} s, found {}",
+                state.time, ls.scene.time.end
+            ),
+        ));
+    }
+    sim.restore(state).map_err(|e| at(e.to_string()))
 }
 
 fn check(scene: &Path) -> ExitCode {
@@ -135,28 +193,95 @@ fn check(scene: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn replay(log: &Path) -> ExitCode {
-    match soilbin_log::read_summary(log) {
-        Ok(s) => {
-            let name = s
-                .metadata
-                .get("scene")
-                .and_then(|m| m.get("name"))
-                .cloned()
-                .unwrap_or_default();
-            println!("log {} of scene \"{name}\"", log.display());
-            println!("simulated span {:.6} s to {:.6} s", s.span_s.0, s.span_s.1);
-            println!("| topic | schema | messages |\n|---|---|---|");
-            for (t, schema, n) in &s.topics {
-                println!("| {t} | {schema} | {n} |");
-            }
-            ExitCode::SUCCESS
-        }
+fn replay(
+    log: &Path,
+    topic: Option<String>,
+    csv: Option<PathBuf>,
+    vtk: Option<PathBuf>,
+) -> ExitCode {
+    let read = match soilbin_log::read_messages(log, &[]) {
+        Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            return ExitCode::from(2);
+        }
+    };
+    if let Some(d) = &read.damage {
+        eprintln!("warning: {}: {d}", log.display());
+    }
+    let name = soilbin_log::read_summary(log)
+        .ok()
+        .and_then(|s| s.metadata.get("scene").and_then(|m| m.get("name")).cloned())
+        .unwrap_or_else(|| "(no summary)".into());
+    let msgs = &read.messages;
+    if let Some(t) = &topic {
+        let of: Vec<soilbin_log::Message> =
+            msgs.iter().filter(|m| &m.topic == t).cloned().collect();
+        if of.is_empty() {
+            eprintln!("error: the log has no message on topic {t}");
+            return ExitCode::from(2);
+        }
+        if let Some(path) = &csv {
+            match soilbin_log::json_to_csv(&of) {
+                Ok(text) => {
+                    if let Err(e) = std::fs::write(path, text) {
+                        eprintln!("error: {}: {e}", path.display());
+                        return ExitCode::from(1);
+                    }
+                    println!("{} rows of {t} written to {}", of.len(), path.display());
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            }
         }
     }
+    if let Some(dir) = &vtk {
+        let frames: Vec<soilbin_log::Message> = msgs
+            .iter()
+            .filter(|m| m.topic == "/particles")
+            .cloned()
+            .collect();
+        match soilbin_log::write_vtk(dir, &frames) {
+            Ok(n) => println!(
+                "{n} particle frames written to {} (open particles.pvd)",
+                dir.display()
+            ),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    }
+    if topic.is_some() || vtk.is_some() {
+        return ExitCode::SUCCESS;
+    }
+    println!("log {} of scene \"{name}\"", log.display());
+    let (t0, t1) = msgs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), m| {
+            (a.min(m.time_s), b.max(m.time_s))
+        });
+    if msgs.is_empty() {
+        println!("no messages");
+    } else {
+        println!("simulated span {t0:.6} s to {t1:.6} s");
+    }
+    let mut counts: std::collections::BTreeMap<(&str, &str), u64> = Default::default();
+    for m in msgs {
+        *counts
+            .entry((m.topic.as_str(), m.schema.as_str()))
+            .or_default() += 1;
+    }
+    println!("| topic | schema | messages |\n|---|---|---|");
+    for ((t, schema), n) in &counts {
+        println!("| {t} | {schema} | {n} |");
+    }
+    if let Some(last) = msgs.iter().rev().find(|m| m.topic == "/diagnostics") {
+        println!("final diagnostics: {}", String::from_utf8_lossy(&last.data));
+    }
+    ExitCode::SUCCESS
 }
 
 fn vec3(v: DVec3) -> [f64; 3] {
@@ -169,10 +294,26 @@ struct Recorder {
     names: Vec<String>,
     probes: Vec<u32>,
     started: Instant,
+    /// Wall time spent assembling and writing log messages.
+    spent: std::time::Duration,
 }
 
 impl Recorder {
     fn series(&mut self, sim: &Simulation) -> Result<(), soilbin_log::LogError> {
+        let t0 = Instant::now();
+        let r = self.series_inner(sim);
+        self.spent += t0.elapsed();
+        r
+    }
+
+    fn frame(&mut self, sim: &Simulation) -> Result<(), soilbin_log::LogError> {
+        let t0 = Instant::now();
+        let r = self.frame_inner(sim);
+        self.spent += t0.elapsed();
+        r
+    }
+
+    fn series_inner(&mut self, sim: &Simulation) -> Result<(), soilbin_log::LogError> {
         let t = sim.time();
         let d = sim.diagnostics();
         self.log.record(
@@ -222,7 +363,7 @@ impl Recorder {
         Ok(())
     }
 
-    fn frame(&mut self, sim: &Simulation) -> Result<(), soilbin_log::LogError> {
+    fn frame_inner(&mut self, sim: &Simulation) -> Result<(), soilbin_log::LogError> {
         let t = sim.time();
         let p = sim.particles();
         let n = p.len();
@@ -303,6 +444,7 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         names: geometry_names,
         probes: s.output.probes.clone(),
         started: Instant::now(),
+        spent: std::time::Duration::ZERO,
     };
     let meshes: Vec<GeometryMesh> = s
         .geometries
@@ -327,6 +469,8 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
     let total_steps = ((end - sim.time()) / dt).ceil().max(0.0) as u64;
     let probe_every = s.output.probe_every.unwrap_or(0.0);
     let frame_every = s.output.frame_every;
+    let checkpoint_every = s.output.checkpoint_every;
+    let mut next_checkpoint = sim.time() + checkpoint_every.unwrap_or(f64::INFINITY);
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -383,6 +527,13 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
                 next_frame += frame_every;
             }
         }
+        let last_step = t + 0.5 * dt >= end; // its checkpoint is the final one
+        if logged.is_ok() && t + eps >= next_checkpoint && !last_step {
+            logged = write_checkpoint(&mut rec.log, &s, &sim);
+            while next_checkpoint <= t + eps {
+                next_checkpoint += checkpoint_every.unwrap_or(f64::INFINITY).max(dt);
+            }
+        }
         if sim.step_count() % 64 == 0 {
             bar.set_position(sim.step_count());
             let rate = psteps / started.elapsed().as_secs_f64().max(1e-9);
@@ -390,12 +541,19 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         }
     }
     bar.finish_and_clear();
-    // the last state is always in the log
-    if logged.is_ok() && outcome.is_ok() {
-        logged = rec.series(&sim).and_then(|_| rec.frame(&sim));
+    // the last state is always in the log, with a checkpoint unless the state is broken
+    let broken = outcome.is_err() && !stop.load(Ordering::SeqCst);
+    if logged.is_ok() && !broken {
+        logged = rec
+            .series(&sim)
+            .and_then(|_| rec.frame(&sim))
+            .and_then(|_| write_checkpoint(&mut rec.log, &s, &sim));
     }
     let messages = rec.log.message_count();
+    let spent = rec.spent.as_secs_f64();
+    let t_fin = Instant::now();
     let finished = rec.log.finish();
+    let spent = spent + t_fin.elapsed().as_secs_f64();
     let wall = started.elapsed().as_secs_f64();
     if let Err(e) = logged.and(finished.map(|_| ())) {
         eprintln!("error: {e}");
@@ -404,7 +562,7 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
     let size = std::fs::metadata(&log_path).map(|m| m.len()).unwrap_or(0);
     let d = sim.diagnostics();
     let msg = format!(
-        "t = {:.6} s, {} steps, {} particles, kinetic energy {:.4e} J; {:.1} s wall, {:.3e} particle-steps/s; log {} ({} messages, {:.2} MB)",
+        "t = {:.6} s, {} steps, {} particles, kinetic energy {:.4e} J; {:.1} s wall, {:.3e} particle-steps/s; log {} ({} messages, {:.2} MB, {:.2} s writing)",
         sim.time(),
         sim.step_count(),
         sim.particles().len(),
@@ -413,7 +571,8 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         psteps / wall.max(1e-9),
         log_path.display(),
         messages,
-        size as f64 / 1e6
+        size as f64 / 1e6,
+        spent
     );
     match outcome {
         Ok(()) => {
@@ -426,6 +585,18 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
             ExitCode::from(1)
         }
     }
+}
+
+fn write_checkpoint(
+    log: &mut LogWriter,
+    scene: &soilbin_scene::Scene,
+    sim: &Simulation,
+) -> Result<(), soilbin_log::LogError> {
+    let bytes = checkpoint::encode(scene, sim).map_err(|reason| soilbin_log::LogError {
+        path: PathBuf::from("/checkpoint"),
+        reason,
+    })?;
+    log.checkpoint(sim.time(), &bytes)
 }
 
 /// Now, UTC, RFC 3339 (seconds), from the system clock without a date crate.

@@ -144,6 +144,75 @@ fn cli_runs_checks_and_logs() {
     assert_eq!(replay.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&replay.stdout).contains("two-spheres"));
 
+    // CSV of a JSON topic, VTK of the frames
+    let csv = dir.join("floor.csv");
+    let out = Command::new(bin())
+        .args([
+            "replay",
+            log.to_str().unwrap(),
+            "--topic",
+            "/geometry/floor/wrench",
+            "--csv",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.starts_with("time_s,") && header.contains("force_n_x,force_n_y,force_n_z"),
+        "{header}"
+    );
+    let rows = text.lines().count() - 1;
+    let wrenches = s
+        .topics
+        .iter()
+        .find(|t| t.0 == "/geometry/floor/wrench")
+        .unwrap()
+        .2;
+    assert_eq!(rows as u64, wrenches);
+    // the falling sphere pushes the floor down; the only pull is the short damping-tension phase just
+    // before it leaves (no tensile clamp by default, contact-model spec §1.2), a few % of the peak
+    let col = header.split(',').position(|h| h == "force_n_z").unwrap();
+    let fz: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    let (lo, hi) = fz
+        .iter()
+        .fold((0.0f64, 0.0f64), |(a, b), &f| (a.min(f), b.max(f)));
+    assert!(lo < 0.0 && hi < 0.1 * -lo, "{fz:?}");
+    let vtk = dir.join("vtk");
+    let out = Command::new(bin())
+        .args(["replay", log.to_str().unwrap(), "--vtk"])
+        .arg(&vtk)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let frames = s.topics.iter().find(|t| t.0 == "/particles").unwrap().2 as usize;
+    let vtp = std::fs::read_dir(&vtk)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "vtp")
+        })
+        .count();
+    assert_eq!(vtp, frames);
+    let pvd = std::fs::read_to_string(vtk.join("particles.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), frames);
+    let first = std::fs::read_to_string(vtk.join("frame_00000.vtp")).unwrap();
+    assert!(first.contains("NumberOfPoints=\"2\""));
+
     let bad = dir.join("bad.ron");
     std::fs::write(&bad, GOOD.replace("restitution: 0.9", "restitution: 2.0")).unwrap();
     let out = Command::new(bin())
@@ -198,4 +267,182 @@ fn shipped_scenes_check() {
             build(&ls).unwrap_or_else(|e| panic!("{e}"));
         }
     }
+}
+
+const POUR: &str = r#"Scene(
+    name: "pour",
+    seed: 7,
+    time: Time(step: Rayleigh(fraction: 0.2), end: END),
+    materials: {
+        "soil": Material(density: 2500.0, shear_modulus: 1.0e7, poisson: 0.3),
+        "steel": Material(density: 7800.0, shear_modulus: 1.0e7, poisson: 0.3),
+    },
+    interactions: [
+        Interaction(between: ("soil", "soil"), restitution: 0.5, static_friction: 0.5,
+                    rolling_friction: 0.1, surface_energy: 0.3),
+        Interaction(between: ("soil", "steel"), restitution: 0.5, static_friction: 0.5,
+                    rolling_friction: 0.1),
+    ],
+    factories: [
+        Factory(name: "pour", material: "soil",
+                region: Cylinder(base: (0.0, 0.0, 0.03), axis: (0.0, 0.0, 1.0), radius: 0.02, height: 0.03),
+                radius: Normal(mean: 0.0018, std: 0.0002, min: 0.0015, max: 0.0021),
+                count: 500, rate: Some(2000.0), velocity: (0.0, 0.0, -0.2)),
+    ],
+    geometries: [
+        Geometry(name: "cup", material: "steel",
+                 shape: Cylinder(base: (0.0, 0.0, 0.0), axis: (0.0, 0.0, 1.0), radius: 0.025, height: 0.08)),
+        Geometry(name: "turntable", material: "steel",
+                 shape: Disc(center: (0.0, 0.0, 0.0), normal: (0.0, 0.0, 1.0), radius: 0.025),
+                 motion: Prescribed(speed_rpm: 30.0)),
+    ],
+    START
+    output: Output(mcap: "LOG", frame_every: 0.05, probe_every: 0.01, checkpoint_every: Some(0.04)),
+)"#;
+
+fn last_checkpoint(log: &Path) -> Vec<u8> {
+    let read = soilbin_log::read_messages(log, &["/checkpoint"]).unwrap();
+    assert!(read.damage.is_none());
+    read.messages.last().expect("a checkpoint").data.clone()
+}
+
+/// Running to 2T in one go, and to T then `start_from` the log to 2T, end in identical checkpoint
+/// bytes — with a factory still pouring, a turning disc, cohesion and contact histories in flight.
+#[test]
+fn restart_from_a_log_continues_bit_for_bit() {
+    let dir = temp_dir("restart");
+    let write = |name: &str, end: &str, start: &str, log: &str| {
+        let p = dir.join(name);
+        let text = POUR
+            .replace("END", end)
+            .replace("START", start)
+            .replace("LOG", log);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let run = |scene: &Path| {
+        let out = Command::new(bin())
+            .args(["run", scene.to_str().unwrap(), "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&write("once.ron", "0.2", "", "once.mcap"));
+    run(&write("first.ron", "0.1", "", "first.mcap"));
+    run(&write(
+        "second.ron",
+        "0.2",
+        "start_from: Some(\"first.mcap\"),",
+        "second.mcap",
+    ));
+    let (a, b) = (
+        last_checkpoint(&dir.join("once.mcap")),
+        last_checkpoint(&dir.join("second.mcap")),
+    );
+    assert!(a.len() > 10_000);
+    assert!(a == b, "the restarted run differs from the straight one");
+    // the log has checkpoints every 0.04 s and at the end
+    let n = soilbin_log::read_messages(&dir.join("once.mcap"), &["/checkpoint"])
+        .unwrap()
+        .messages
+        .len();
+    assert_eq!(n, 5, "0.04, 0.08, 0.12, 0.16 and the end (0.20)");
+
+    // a scene that does not match its checkpoint is refused, naming what differs
+    let bad = POUR
+        .replace("END", "0.2")
+        .replace("START", "start_from: Some(\"first.mcap\"),")
+        .replace("LOG", "bad.mcap")
+        .replace("name: \"turntable\"", "name: \"plate\"");
+    let p = dir.join("bad.ron");
+    std::fs::write(&p, bad).unwrap();
+    let out = Command::new(bin())
+        .args(["run", p.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("start_from") && err.contains("geometries") && err.contains("turntable"),
+        "{err}"
+    );
+}
+
+/// A truncated log is read as far as it is intact, with a message saying where it stops.
+#[test]
+fn truncated_log_reads_up_to_the_damage() {
+    let dir = temp_dir("truncated");
+    let scene = dir.join("two.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let out = Command::new(bin())
+        .args(["run", scene.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let log = dir.join("out.mcap");
+    let full = soilbin_log::read_messages(&log, &[]).unwrap();
+    assert!(full.damage.is_none());
+    let bytes = std::fs::read(&log).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let part = soilbin_log::read_messages(&cut, &[]).unwrap();
+    let why = part.damage.expect("the cut must be noticed");
+    assert!(
+        part.read > 0 && part.read < full.read,
+        "{} of {}",
+        part.read,
+        full.read
+    );
+    assert!(
+        why.contains("truncated") && why.contains("messages"),
+        "{why}"
+    );
+    let replay = Command::new(bin())
+        .args(["replay", cut.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&replay.stdout),
+        String::from_utf8_lossy(&replay.stderr)
+    );
+    assert!(text.contains("truncated"), "{text}");
+}
+
+/// SIGTERM (as Ctrl-C) stops a run cleanly: exit 1, the simulated time reached in the message, and a
+/// finished log (summary readable) that ends with a checkpoint one can restart from.
+#[test]
+fn sigterm_finishes_the_log() {
+    let dir = temp_dir("sigterm");
+    let scene = dir.join("long.ron");
+    std::fs::write(
+        &scene,
+        POUR.replace("END", "50.0")
+            .replace("START", "")
+            .replace("LOG", "long.mcap"),
+    )
+    .unwrap();
+    let child = Command::new(bin())
+        .args(["run", scene.to_str().unwrap(), "--quiet"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("stopped by a signal at t ="), "{err}");
+    let s = soilbin_log::read_summary(&dir.join("long.mcap")).unwrap();
+    assert!(s.span_s.1 > 0.0 && s.span_s.1 < 50.0);
+    assert!(s.topics.iter().any(|t| t.0 == "/checkpoint" && t.2 >= 1));
 }

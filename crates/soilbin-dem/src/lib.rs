@@ -57,7 +57,7 @@ pub use error::{DemError, DemResult, Instability, InstabilityCause};
 pub use factory::{Amount, Factory, FactoryState, RadiusDistribution, Region, Rng, Schedule};
 pub use material::{Interaction, Material, MaterialId, MaterialSet, PairParams};
 pub use particles::{ParticleSpec, Particles};
-pub use sim::{Diagnostics, Model, Simulation, SimulationBuilder, StageTimes};
+pub use sim::{Diagnostics, Model, SimState, Simulation, SimulationBuilder, StageTimes, WallState};
 pub use timestep::{TimeStep, TimeStepInfo};
 pub use wall::{
     BoxInner, Cylinder, Disc, Funnel, Location, MeshReport, Motion, Plane, Pose, PrescribedMotion,

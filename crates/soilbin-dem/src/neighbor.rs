@@ -16,6 +16,7 @@ use crate::particles::Particles;
 use crate::wall::{SurfacePoint, Wall};
 use glam::DVec3;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Rows (particles) per parallel task. Fixed, so that nothing depends on the thread count.
 pub(crate) const ROW_CHUNK: usize = 256;
@@ -23,7 +24,7 @@ pub(crate) const ROW_CHUNK: usize = 256;
 pub(crate) const PAIR_CHUNK: usize = 1024;
 
 /// What a particle–particle contact produced this step.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PairOutput {
     /// Force on the first particle (the second gets the opposite).
     pub force: DVec3,
@@ -38,7 +39,7 @@ pub struct PairOutput {
 }
 
 /// The Verlet pair list (half list, CSR by first particle) with per-pair history and output.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PairList {
     /// Pairs with first particle i are `row_start[i]..row_start[i+1]`.
     pub row_start: Vec<u32>,
@@ -68,7 +69,7 @@ impl PairList {
 }
 
 /// What a particle–wall contact produced this step.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct WallOutput {
     /// Force on the particle.
     pub force: DVec3,
@@ -83,7 +84,7 @@ pub struct WallOutput {
 }
 
 /// Particle–wall candidate contacts (CSR by particle) with history and output.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct WallContactList {
     /// Contacts of particle i are `start[i]..start[i+1]`.
     pub start: Vec<u32>,
@@ -113,7 +114,7 @@ impl WallContactList {
 }
 
 /// Neighbour-search settings and buffers.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Neighbours {
     /// Verlet skin (m): the list is rebuilt when a particle has moved more than skin/2.
     pub skin: f64,
@@ -131,12 +132,20 @@ pub struct Neighbours {
     pub rebuilds: u64,
     /// Cell edge of the last rebuild (m).
     pub cell_size: f64,
+    // rebuild scratch: filled and used within one rebuild only, never saved
+    #[serde(skip)]
     old_pairs: PairList,
+    #[serde(skip)]
     old_walls: WallContactList,
+    #[serde(skip)]
     perm: Vec<u32>,
+    #[serde(skip)]
     cell_of: Vec<u32>,
+    #[serde(skip)]
     cell_start: Vec<u32>,
+    #[serde(skip)]
     scratch: Particles,
+    #[serde(skip)]
     counts: Vec<u32>,
 }
 

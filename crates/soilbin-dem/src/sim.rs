@@ -12,6 +12,7 @@ use crate::timestep::{self, TimeStep, TimeStepInfo};
 use crate::wall::{Motion, Pose, Wall, Wrench};
 use glam::DVec3;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
 /// Everything that does not change during a run.
@@ -369,6 +370,51 @@ fn check_law(law: &ContactLaw) -> RollingModelCheck {
     RollingModelCheck::Ok
 }
 
+/// The moving part of a wall, as a checkpoint holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WallState {
+    /// The wall's name (checked against the scene on restore).
+    pub name: String,
+    /// Current pose.
+    pub pose: Pose,
+    /// Velocity of the body origin (m/s).
+    pub velocity: DVec3,
+    /// Angular velocity (rad/s).
+    pub angular_velocity: DVec3,
+    /// Pose at time 0 (prescribed motions are evaluated from it).
+    pub reference_pose: Pose,
+}
+
+/// Everything that changes during a run — what a checkpoint holds. Restoring it into a simulation
+/// built from the same scene continues bit for bit: the particle arrays in their current order, the
+/// contact lists with their histories and last outputs, the wall states, the factories' progress and
+/// random streams, time and step.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SimState {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Particles, in the engine's current order.
+    pub particles: Particles,
+    /// Neighbour and contact lists with history.
+    pub neighbours: Neighbours,
+    /// Wall states, in wall order.
+    pub walls: Vec<WallState>,
+    /// Wall poses at the last neighbour rebuild.
+    pub wall_ref: Vec<Pose>,
+    /// Factory progress, in factory order.
+    pub factories: Vec<FactoryState>,
+    /// Last wrenches.
+    pub wall_wrench: Vec<Wrench>,
+    /// Last per-feature totals.
+    pub feature_forces: Vec<Vec<DVec3>>,
+    /// Last Standard rolling torques.
+    pub rolling: Vec<(DVec3, f64)>,
+    /// Last largest overlap ratio.
+    pub max_overlap: f64,
+}
+
 /// A running DEM simulation.
 #[derive(Debug, Clone)]
 pub struct Simulation {
@@ -581,6 +627,108 @@ impl Simulation {
             .iter()
             .zip(&self.wall_ref)
             .any(|(w, r)| w.displacement_bound(r, &w.pose) > limit)
+    }
+
+    /// A copy of everything that changes during a run (for checkpoints).
+    pub fn state(&self) -> SimState {
+        SimState {
+            time: self.time,
+            steps: self.steps,
+            particles: self.particles.clone(),
+            neighbours: self.nb.clone(),
+            walls: self
+                .walls
+                .iter()
+                .map(|w| WallState {
+                    name: w.name.clone(),
+                    pose: w.pose,
+                    velocity: w.velocity,
+                    angular_velocity: w.angular_velocity,
+                    reference_pose: w.reference_pose,
+                })
+                .collect(),
+            wall_ref: self.wall_ref.clone(),
+            factories: self.factory_state.clone(),
+            wall_wrench: self.wall_wrench.clone(),
+            feature_forces: self.feature_forces.clone(),
+            rolling: self.rolling.clone(),
+            max_overlap: self.max_overlap,
+        }
+    }
+
+    /// Continues from a saved state. The simulation must have been built with the same walls (by
+    /// name, in order) and factories; material and interaction values may differ (the contact reach is
+    /// then recomputed and the lists rebuilt, histories carried).
+    pub fn restore(&mut self, state: SimState) -> DemResult<()> {
+        let bad = |what: &str, reason: String| DemError::InvalidParameter {
+            what: format!("checkpoint {what}"),
+            value: f64::NAN,
+            reason,
+        };
+        let names: Vec<&str> = self.walls.iter().map(|w| w.name.as_str()).collect();
+        let saved: Vec<&str> = state.walls.iter().map(|w| w.name.as_str()).collect();
+        if names != saved {
+            return Err(bad(
+                "geometries",
+                format!("the checkpoint has {saved:?}, the scene {names:?}"),
+            ));
+        }
+        if state.factories.len() != self.factories.len() {
+            return Err(bad(
+                "factories",
+                format!(
+                    "the checkpoint has {} factories, the scene {}",
+                    state.factories.len(),
+                    self.factories.len()
+                ),
+            ));
+        }
+        let nm = self.model.materials.len();
+        if let Some(&m) = state.particles.material.iter().find(|&&m| m as usize >= nm) {
+            return Err(bad(
+                "materials",
+                format!("a particle has material {m}; the scene has {nm} materials"),
+            ));
+        }
+        let n = state.particles.len();
+        let consistent = state.neighbours.x_ref.len() == n
+            && state.neighbours.pairs.row_start.len() == n + 1
+            && state.neighbours.walls.start.len() == n + 1
+            && state.rolling.len() == n
+            && state.wall_ref.len() == self.walls.len()
+            && state.wall_wrench.len() == self.walls.len();
+        if !consistent {
+            return Err(bad(
+                "contents",
+                "the saved arrays do not fit together (a damaged or foreign checkpoint)".into(),
+            ));
+        }
+        for (w, s) in self.walls.iter_mut().zip(&state.walls) {
+            w.pose = s.pose;
+            w.velocity = s.velocity;
+            w.angular_velocity = s.angular_velocity;
+            w.reference_pose = s.reference_pose;
+        }
+        self.time = state.time;
+        self.steps = state.steps;
+        self.particles = state.particles;
+        self.nb = state.neighbours;
+        self.wall_ref = state.wall_ref;
+        self.factory_state = state.factories;
+        self.wall_wrench = state.wall_wrench;
+        self.feature_forces = state.feature_forces;
+        self.rolling = state.rolling;
+        self.max_overlap = state.max_overlap;
+        let r = self.particles.radius.iter().copied().fold(0.0, f64::max);
+        self.r_max = self.r_max.max(r);
+        let (gp, gw) = jkr_reach(&self.model.law, &self.model.table, self.r_max);
+        if gp != self.nb.gap_pair || gw != self.nb.gap_wall {
+            // the contact law changed (e.g. cohesion switched on): new reach, lists rebuilt
+            self.nb.gap_pair = gp;
+            self.nb.gap_wall = gw;
+            self.rebuild_neighbours();
+        }
+        Ok(())
     }
 
     /// The factories and what each has inserted so far.

@@ -206,6 +206,9 @@ pub fn json_schema<R: Record>() -> String {
     .to_string()
 }
 
+/// Uncompressed bytes per chunk.
+pub const CHUNK_BYTES: u64 = 32 * 1024;
+
 fn nanos(time_s: f64) -> u64 {
     (time_s.max(0.0) * 1e9).round() as u64
 }
@@ -240,6 +243,8 @@ impl LogWriter {
         let file = File::create(path).map_err(|e| err(format!("cannot create it: {e}")))?;
         let w = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Lz4))
+            // small chunks: a run killed mid-write loses at most one chunk of messages
+            .chunk_size(Some(CHUNK_BYTES))
             .profile("")
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(|e| err(e.to_string()))?;
@@ -478,6 +483,18 @@ impl LogWriter {
         self.foxglove(&topic, "foxglove.FrameTransforms", time_s, &msg)
     }
 
+    /// A checkpoint (opaque, versioned bytes from the caller) on `/checkpoint`.
+    pub fn checkpoint(&mut self, time_s: f64, bytes: &[u8]) -> Result<(), LogError> {
+        let c = self.channel(
+            "/checkpoint",
+            "soilbin.Checkpoint",
+            "",
+            Vec::new,
+            CHECKPOINT_ENCODING,
+        )?;
+        self.write(c, time_s, bytes)
+    }
+
     /// Messages written so far.
     pub fn message_count(&self) -> u64 {
         self.messages
@@ -556,4 +573,205 @@ pub fn read_summary(path: &Path) -> Result<LogSummary, LogError> {
         }
     }
     Ok(out)
+}
+
+/// Message encoding of `/checkpoint` (the payload's own header carries its version).
+pub const CHECKPOINT_ENCODING: &str = "soilbin.checkpoint";
+
+/// One message read back.
+#[derive(Debug, Clone)]
+pub struct Message {
+    /// Topic.
+    pub topic: String,
+    /// Schema name (empty when none).
+    pub schema: String,
+    /// Log time (s).
+    pub time_s: f64,
+    /// Payload.
+    pub data: Vec<u8>,
+}
+
+/// Messages read from a log, and where reading stopped if the file is damaged or truncated.
+#[derive(Debug, Clone, Default)]
+pub struct Messages {
+    /// The messages of the asked topics, in file order.
+    pub messages: Vec<Message>,
+    /// Messages of every topic read before the end or the damage.
+    pub read: u64,
+    /// `Some(why)` when the file ends early or is damaged: everything before it was read.
+    pub damage: Option<String>,
+}
+
+/// Reads every message of `topics` (all when empty) by streaming through the file, so a truncated or
+/// damaged log is read as far as it is intact.
+pub fn read_messages(path: &Path, topics: &[&str]) -> Result<Messages, LogError> {
+    let bytes = std::fs::read(path).map_err(|e| LogError {
+        path: path.to_path_buf(),
+        reason: format!("cannot read it: {e}"),
+    })?;
+    let mut out = Messages::default();
+    let stream = match mcap::MessageStream::new(&bytes) {
+        Ok(s) => s,
+        Err(e) => {
+            return Err(LogError {
+                path: path.to_path_buf(),
+                reason: format!("not an MCAP file: {e}"),
+            })
+        }
+    };
+    let mut last_time = 0.0;
+    for m in stream {
+        match m {
+            Ok(m) => {
+                out.read += 1;
+                last_time = m.log_time as f64 * 1e-9;
+                if topics.is_empty() || topics.contains(&m.channel.topic.as_str()) {
+                    out.messages.push(Message {
+                        topic: m.channel.topic.clone(),
+                        schema: m
+                            .channel
+                            .schema
+                            .as_ref()
+                            .map(|s| s.name.clone())
+                            .unwrap_or_default(),
+                        time_s: last_time,
+                        data: m.data.into_owned(),
+                    });
+                }
+            }
+            Err(e) => {
+                out.damage = Some(format!(
+                    "the log is damaged or truncated after {} messages (last at t = {last_time:.6} s): {e}",
+                    out.read
+                ));
+                break;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A JSON topic flattened to CSV: one row a message, arrays of three as `name_x, name_y, name_z`,
+/// `time_s` first, the other fields in name order. Errors name the message that is not a JSON object.
+pub fn json_to_csv(messages: &[Message]) -> Result<String, String> {
+    let mut header: Vec<String> = Vec::new();
+    let mut rows = Vec::with_capacity(messages.len());
+    for (k, m) in messages.iter().enumerate() {
+        let v: serde_json::Value = serde_json::from_slice(&m.data)
+            .map_err(|e| format!("message {k} of {} is not JSON: {e}", m.topic))?;
+        let obj = v
+            .as_object()
+            .ok_or_else(|| format!("message {k} of {} is not a JSON object", m.topic))?;
+        let mut cols: Vec<(String, String)> = Vec::new();
+        for (name, val) in obj {
+            match val {
+                serde_json::Value::Array(a) if a.len() == 3 => {
+                    for (axis, x) in ["x", "y", "z"].iter().zip(a) {
+                        cols.push((format!("{name}_{axis}"), x.to_string()));
+                    }
+                }
+                serde_json::Value::String(t) => cols.push((name.clone(), format!("\"{t}\""))),
+                other => cols.push((name.clone(), other.to_string())),
+            }
+        }
+        cols.sort_by(|a, b| (a.0 != "time_s", &a.0).cmp(&(b.0 != "time_s", &b.0)));
+        if header.is_empty() {
+            header = cols.iter().map(|c| c.0.clone()).collect();
+        }
+        let row: Vec<String> = header
+            .iter()
+            .map(|h| {
+                cols.iter()
+                    .find(|c| &c.0 == h)
+                    .map(|c| c.1.clone())
+                    .unwrap_or_default()
+            })
+            .collect();
+        rows.push(row.join(","));
+    }
+    let mut out = header.join(",");
+    out.push('\n');
+    for r in rows {
+        out.push_str(&r);
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// Decodes a `/particles` point cloud into (x, y, z, radius, speed, material) per point.
+pub fn decode_particles(data: &[u8]) -> Result<Vec<[f32; 6]>, String> {
+    use foxglove::Decode;
+    let cloud = PointCloud::decode(data).map_err(|e| e.to_string())?;
+    let stride = cloud.point_stride as usize;
+    let offset = |name: &str| {
+        cloud
+            .fields
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| f.offset as usize)
+    };
+    let names = ["x", "y", "z", "radius", "speed", "material"];
+    let offs: Vec<Option<usize>> = names.iter().map(|n| offset(n)).collect();
+    if stride == 0 || offs[..3].iter().any(|o| o.is_none()) {
+        return Err("the point cloud has no x, y, z fields".into());
+    }
+    let n = cloud.data.len() / stride;
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut p = [0f32; 6];
+        for (k, o) in offs.iter().enumerate() {
+            if let Some(o) = o {
+                let at = i * stride + o;
+                if let Some(b) = cloud.data.get(at..at + 4) {
+                    p[k] = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+                }
+            }
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// Writes particle frames as VTK PolyData (`frame_NNNNN.vtp`, ASCII) plus `particles.pvd` (a
+/// ParaView time series) into `dir`. Returns the number of frames.
+pub fn write_vtk(dir: &Path, frames: &[Message]) -> Result<usize, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut pvd = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
+    );
+    for (k, m) in frames.iter().enumerate() {
+        let pts = decode_particles(&m.data)?;
+        let name = format!("frame_{k:05}.vtp");
+        let mut s = String::with_capacity(pts.len() * 64);
+        s.push_str(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\">\n<PolyData>\n",
+        );
+        s.push_str(&format!(
+            "<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
+            pts.len()
+        ));
+        s.push_str("<PointData Scalars=\"radius\">\n");
+        for (label, idx) in [("radius", 3), ("speed", 4), ("material", 5)] {
+            s.push_str(&format!(
+                "<DataArray type=\"Float32\" Name=\"{label}\" format=\"ascii\">\n"
+            ));
+            for p in &pts {
+                s.push_str(&format!("{} ", p[idx]));
+            }
+            s.push_str("\n</DataArray>\n");
+        }
+        s.push_str("</PointData>\n<Points>\n<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+        for p in &pts {
+            s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
+        }
+        s.push_str("</DataArray>\n</Points>\n</Piece>\n</PolyData>\n</VTKFile>\n");
+        std::fs::write(dir.join(&name), s).map_err(|e| format!("{name}: {e}"))?;
+        pvd.push_str(&format!(
+            "<DataSet timestep=\"{}\" file=\"{name}\"/>\n",
+            m.time_s
+        ));
+    }
+    pvd.push_str("</Collection>\n</VTKFile>\n");
+    std::fs::write(dir.join("particles.pvd"), pvd).map_err(|e| format!("particles.pvd: {e}"))?;
+    Ok(frames.len())
 }

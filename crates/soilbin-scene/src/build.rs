@@ -142,12 +142,6 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
              (or set it to None) to run the particles alone",
         ));
     }
-    if s.start_from.is_some() {
-        return Err(ls.err(
-            &[key("start_from")],
-            "restarting from a checkpoint is not available in this build yet",
-        ));
-    }
 
     // Materials, by name (ids in name order).
     let mut mats = MaterialSet::new();

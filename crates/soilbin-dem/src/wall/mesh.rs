@@ -222,7 +222,7 @@ fn topology(vertices: &[DVec3], indices: &[[u32; 3]]) -> Vec<Tri> {
             let (a, b) = (owners[0].0, owners[1].0);
             tris[a].normal.dot(tris[b].normal).abs() > COPLANAR_COS
         };
-        let top = owners.iter().map(|o| o.0).max().unwrap();
+        let top = owners.iter().map(|o| o.0).max().unwrap_or(0);
         for &(t, e) in owners {
             tris[t].edge_active[e] = !coplanar && t == top;
         }

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// Which part of a feature the closest point lies on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Location {
     /// The interior of a face (or of an analytic surface).
     #[default]
@@ -40,7 +40,7 @@ pub enum Location {
 }
 
 /// The closest point of a wall feature to a sphere centre.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SurfacePoint {
     /// Closest point on the surface (m).
     pub point: DVec3,

@@ -1,0 +1,123 @@
+//! Checkpoints (issue 4): running to 2T in one go and running to T, saving the state through the
+//! checkpoint codec, building the scene afresh, restoring and running to 2T give identical bytes —
+//! with a rate factory still pouring, a rotating mesh, cohesion and contact histories in flight.
+
+mod common;
+
+use common::*;
+use glam::{DQuat, DVec3};
+use soilbin_dem::*;
+
+fn scene() -> Simulation {
+    let s = setup(
+        Material::from_shear(2500.0, 1.0e7, 0.3).unwrap(),
+        interaction(0.5, 0.5, 0.1, 0.3),
+    );
+    // a paddle (two triangles) turning in the pour, a floor, and a pour by rate
+    let paddle = TriangleMesh::from_triangles(&[
+        [
+            DVec3::new(-0.02, 0.0, 0.0),
+            DVec3::new(0.02, 0.0, 0.0),
+            DVec3::new(0.02, 0.0, 0.01),
+        ],
+        [
+            DVec3::new(-0.02, 0.0, 0.0),
+            DVec3::new(0.02, 0.0, 0.01),
+            DVec3::new(-0.02, 0.0, 0.01),
+        ],
+    ])
+    .unwrap()
+    .0;
+    let spin = PrescribedMotion::rotation(DVec3::new(0.0, 0.0, 0.005), DVec3::Z, 4.0);
+    SimulationBuilder::new(s.mats.clone())
+        .gravity(DVec3::new(0.0, 0.0, -9.81))
+        .wall(Wall::fixed(
+            "bin",
+            BoxInner::bin(DVec3::new(-0.03, -0.03, 0.0), DVec3::new(0.03, 0.03, 0.1)),
+            s.wall,
+        ))
+        .wall(
+            Wall::fixed("paddle", paddle, s.wall)
+                .with_pose(Pose::new(DQuat::IDENTITY, DVec3::new(0.0, 0.0, 0.002)))
+                .with_motion(Motion::Prescribed(spin)),
+        )
+        .factory(
+            Factory::new(
+                "pour",
+                s.particle,
+                Region::Box {
+                    min: DVec3::new(-0.025, -0.025, 0.03),
+                    max: DVec3::new(0.025, 0.025, 0.06),
+                },
+                RadiusDistribution::Uniform {
+                    min: 1.5e-3,
+                    max: 2e-3,
+                },
+                Amount::Count(600),
+            )
+            .with_schedule(Schedule::Rate {
+                start: 0.0,
+                per_second: 1800.0,
+            })
+            .with_seed(9),
+        )
+        .build()
+        .unwrap()
+}
+
+fn bytes(sim: &Simulation) -> Vec<u8> {
+    bincode::serialize(&sim.state()).unwrap()
+}
+
+#[test]
+fn restart_gives_identical_bytes() {
+    let mut once = scene();
+    let n = (0.15 / once.dt()) as u64;
+    once.run(2 * n).unwrap();
+
+    let mut first = scene();
+    first.run(n).unwrap();
+    let saved = bytes(&first);
+    drop(first);
+    let mut second = scene();
+    second
+        .restore(bincode::deserialize(&saved).unwrap())
+        .unwrap();
+    second.run(n).unwrap();
+
+    assert!(once.particles().len() > 400, "the pour is under way");
+    assert!(
+        once.factories().next().is_some_and(|(_, s)| !s.done),
+        "still pouring at 2T"
+    );
+    assert!(once.contact_count() > 50, "histories in flight");
+    assert_eq!(
+        bytes(&once),
+        bytes(&second),
+        "restart must be bit-identical"
+    );
+}
+
+#[test]
+fn restore_refuses_another_scene() {
+    let mut a = scene();
+    a.run(10).unwrap();
+    let state = a.state();
+    let s = setup(
+        Material::from_shear(2500.0, 1.0e7, 0.3).unwrap(),
+        interaction(0.5, 0.5, 0.1, 0.3),
+    );
+    let mut other = SimulationBuilder::new(s.mats)
+        .wall(Wall::fixed(
+            "floor",
+            Plane::new(DVec3::ZERO, DVec3::Z),
+            s.wall,
+        ))
+        .build()
+        .unwrap();
+    let err = other.restore(state).unwrap_err().to_string();
+    assert!(
+        err.contains("geometries") && err.contains("paddle"),
+        "{err}"
+    );
+}
