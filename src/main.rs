@@ -64,6 +64,15 @@ enum Command {
         /// Write the particle frames as .vtp files plus a .pvd series into this folder.
         #[arg(long)]
         vtk: Option<PathBuf>,
+        /// Plot the topic into this .png or .svg (with --x and --y).
+        #[arg(long, requires_all = ["topic", "x", "y"])]
+        plot: Option<PathBuf>,
+        /// The x field of the plot (e.g. time_s).
+        #[arg(long)]
+        x: Option<String>,
+        /// The y fields of the plot, comma-separated (e.g. force_n_x,force_n_z).
+        #[arg(long)]
+        y: Option<String>,
     },
 }
 
@@ -82,7 +91,16 @@ fn main() -> ExitCode {
             topic,
             csv,
             vtk,
-        } => replay(&log, topic, csv, vtk),
+            plot,
+            x,
+            y,
+        } => replay(
+            &log,
+            topic,
+            csv,
+            vtk,
+            plot.map(|p| (p, x.unwrap_or_default(), y.unwrap_or_default())),
+        ),
     }
 }
 
@@ -198,6 +216,7 @@ fn replay(
     topic: Option<String>,
     csv: Option<PathBuf>,
     vtk: Option<PathBuf>,
+    plot: Option<(PathBuf, String, String)>,
 ) -> ExitCode {
     let read = match soilbin_log::read_messages(log, &[]) {
         Ok(r) => r,
@@ -237,6 +256,27 @@ fn replay(
             }
         }
     }
+    if let (Some(t), Some((path, x, y))) = (&topic, &plot) {
+        let of: Vec<soilbin_log::Message> =
+            msgs.iter().filter(|m| &m.topic == t).cloned().collect();
+        let ys: Vec<&str> = y
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
+        let title = format!("{t} ({})", log.display());
+        match soilbin_log::plot::plot(&of, x, &ys, path, &title) {
+            Ok(()) => println!(
+                "plot of {t}: {} against {x} written to {}",
+                ys.join(", "),
+                path.display()
+            ),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
     if let Some(dir) = &vtk {
         let frames: Vec<soilbin_log::Message> = msgs
             .iter()
@@ -254,7 +294,7 @@ fn replay(
             }
         }
     }
-    if topic.is_some() || vtk.is_some() {
+    if topic.is_some() || vtk.is_some() || plot.is_some() {
         return ExitCode::SUCCESS;
     }
     println!("log {} of scene \"{name}\"", log.display());

@@ -189,6 +189,55 @@ fn cli_runs_checks_and_logs() {
         .iter()
         .fold((0.0f64, 0.0f64), |(a, b), &f| (a.min(f), b.max(f)));
     assert!(lo < 0.0 && hi < 0.1 * -lo, "{fz:?}");
+    for ext in ["png", "svg"] {
+        let plot = dir.join(format!("floor.{ext}"));
+        let out = Command::new(bin())
+            .args([
+                "replay",
+                log.to_str().unwrap(),
+                "--topic",
+                "/geometry/floor/wrench",
+                "--x",
+                "time_s",
+                "--y",
+                "force_n_z,force_n_x",
+                "--plot",
+            ])
+            .arg(&plot)
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let bytes = std::fs::read(&plot).unwrap();
+        assert!(bytes.len() > 5000, "{ext} plot of {} bytes", bytes.len());
+        if ext == "png" {
+            assert_eq!(&bytes[1..4], b"PNG");
+        } else {
+            let text = String::from_utf8_lossy(&bytes);
+            assert!(text.contains("<svg") && text.contains("force_n_z"));
+        }
+    }
+    let wrong = Command::new(bin())
+        .args([
+            "replay",
+            log.to_str().unwrap(),
+            "--topic",
+            "/geometry/floor/wrench",
+            "--x",
+            "time_s",
+            "--y",
+            "lift_n",
+            "--plot",
+        ])
+        .arg(dir.join("x.png"))
+        .output()
+        .unwrap();
+    assert_eq!(wrong.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&wrong.stderr).contains("lift_n"));
     let vtk = dir.join("vtk");
     let out = Command::new(bin())
         .args(["replay", log.to_str().unwrap(), "--vtk"])

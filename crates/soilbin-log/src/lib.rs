@@ -9,6 +9,8 @@
 
 #![warn(missing_docs)]
 
+pub mod plot;
+
 use foxglove::messages::{
     packed_element_field::NumericType, Color, FrameTransform, FrameTransforms, PackedElementField,
     Point3, PointCloud, Pose, Quaternion, SceneEntity, SceneUpdate, Timestamp,

@@ -1,0 +1,153 @@
+//! Plots of JSON series (plotters): one or more y fields against an x field, PNG or SVG by the file's
+//! extension. The font (DejaVu Sans, Bitstream Vera licence, `assets/`) is built in, so plots render the
+//! same on any machine.
+
+use crate::Message;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// A field of a JSON message by name: `time_s`, or `force_n_z` for the z of the array `force_n`.
+fn field(v: &serde_json::Value, name: &str) -> Option<f64> {
+    if let Some(x) = v.get(name).and_then(|x| x.as_f64()) {
+        return Some(x);
+    }
+    let (base, axis) = name.rsplit_once('_')?;
+    let k = ["x", "y", "z"].iter().position(|a| *a == axis)?;
+    v.get(base)?.as_array()?.get(k)?.as_f64()
+}
+
+/// The series (x, y_k) of `messages`; errors name a field that no message has.
+pub fn series(messages: &[Message], x: &str, ys: &[&str]) -> Result<Vec<Vec<(f64, f64)>>, String> {
+    let values: Vec<serde_json::Value> = messages
+        .iter()
+        .filter_map(|m| serde_json::from_slice(&m.data).ok())
+        .collect();
+    let mut out = Vec::new();
+    for y in ys {
+        let s: Vec<(f64, f64)> = values
+            .iter()
+            .filter_map(|v| Some((field(v, x)?, field(v, y)?)))
+            .collect();
+        if s.is_empty() {
+            let known = values
+                .first()
+                .and_then(|v| v.as_object())
+                .map(|o| o.keys().cloned().collect::<Vec<_>>().join(", "))
+                .unwrap_or_default();
+            return Err(format!(
+                "no message has both `{x}` and `{y}` (fields: {known}; arrays of three as name_x, name_y, name_z)"
+            ));
+        }
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// Draws `ys` against `x` from `messages` into `out` (.png or .svg), titled `title`.
+pub fn plot(
+    messages: &[Message],
+    x: &str,
+    ys: &[&str],
+    out: &Path,
+    title: &str,
+) -> Result<(), String> {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let data = series(messages, x, ys)?;
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let size = (1000, 600);
+    match ext.as_str() {
+        "png" => draw(
+            BitMapBackend::new(out, size).into_drawing_area(),
+            &data,
+            x,
+            ys,
+            title,
+        ),
+        "svg" => draw(
+            SVGBackend::new(out, size).into_drawing_area(),
+            &data,
+            x,
+            ys,
+            title,
+        ),
+        _ => Err(format!(
+            "{}: the plot file must end in .png or .svg",
+            out.display()
+        )),
+    }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    data: &[Vec<(f64, f64)>],
+    x: &str,
+    ys: &[&str],
+    title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for s in data {
+        for &(a, b) in s {
+            x0 = x0.min(a);
+            x1 = x1.max(a);
+            y0 = y0.min(b);
+            y1 = y1.max(b);
+        }
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    let pad = if y1 > y0 { 0.05 * (y1 - y0) } else { 1.0 };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(x)
+        .y_desc(ys.join(", "))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for (k, (s, name)) in data.iter().zip(ys).enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        chart
+            .draw_series(LineSeries::new(s.iter().copied(), color.stroke_width(2)))
+            .map_err(e)?
+            .label(*name)
+            .legend(move |(a, b)| {
+                PathElement::new(vec![(a, b), (a + 20, b)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
