@@ -1,0 +1,20 @@
+//! # soilbin-mech — the transplanting mechanism
+//!
+//! Modified elliptical pitch curves, the three-gear planetary train (sun fixed, intermediate and planet
+//! on the carrier) and the transplanting arm's kinematics as functions of the carrier angle, after
+//! `spec/mechanism.md` (its Python model `tools/mechanism_check.py` is the test oracle). The rapier
+//! multibody model and the kineto-static solver build on these. No particles, no files.
+//!
+//! Conventions (spec §0): x horizontal, y up, counter-clockwise positive, O (sun / carrier centre) at
+//! the origin of the mechanism plane, φ the carrier angle (the angle of OB plus an offset), SI units.
+//! The reference paper's carrier turns clockwise; mirror x for it.
+
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod pitch;
+pub mod train;
+
+pub use error::{MechError, MechResult};
+pub use pitch::{closure_center_distance, closure_residual, PitchCurve};
+pub use train::{cycle, GearTrain, TrainParams, TrainState};
