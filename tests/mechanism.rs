@@ -119,7 +119,9 @@ fn tip_positions_match_the_oracle() {
     let t = reference();
     // (φ°, x mm, y mm, arm °, i12, i13) from mechanism_check.py at N = 72,000
     let oracle = [
-        (0.0f64, -54.10195, -272.57920, -121.00000, 1.363412, 1.359972),
+        (
+            0.0f64, -54.10195, -272.57920, -121.00000, 1.363412, 1.359972,
+        ),
         (35.0, -96.52059, -194.75644, -125.87752, 1.100118, 0.924741),
         (108.0, -97.78486, -207.20336, -101.59063, 0.727201, 0.532246),
         (216.0, 77.40551, -335.61771, -58.50336, 0.887674, 0.834576),
@@ -244,5 +246,144 @@ fn small_eccentricity_limits() {
         let s = t.state(TAU * i as f64 / 36.0);
         assert!((s.arm - p.arm_install_angle).abs() < 1e-10);
         assert!((s.i13 - 1.0).abs() < 1e-12);
+    }
+}
+
+/// The spec's estimated soil model (§4): |F| = 25 N + 0.4 N/mm × depth, opposite to the tip's velocity
+/// relative to the soil, the machine moving so that soil entry and exit coincide (264 mm a turn).
+fn oracle_soil(k: &KinetoStatics, phi: f64, omega: f64) -> SoilLoad {
+    let t = k.train();
+    let y = |deg: f64| t.state(deg.to_radians()).tip;
+    let ground = 0.5 * (y(216.0)[1] + y(339.0)[1]);
+    let dx = y(339.0)[0] - y(216.0)[0];
+    let spacing = dx.abs() * 360.0 / 123.0; // m per revolution
+    let v_machine = -dx.signum() * spacing * omega / TAU;
+    let s = t.state(phi);
+    let depth_mm = ((ground - s.tip[1]) * 1e3).max(0.0);
+    if depth_mm <= 0.0 {
+        return SoilLoad::default();
+    }
+    let v = k.tip_velocity(phi, omega);
+    let vr = [v[0] + v_machine, v[1]];
+    let n = (vr[0] * vr[0] + vr[1] * vr[1]).sqrt().max(1e-12);
+    let mag = 25.0 + 0.4 * depth_mm;
+    let f = [-mag * vr[0] / n, -mag * vr[1] / n];
+    let r = [s.tip[0] - s.b[0], s.tip[1] - s.b[1]];
+    SoilLoad {
+        force: f,
+        torque_about_b: r[0] * f[1] - r[1] * f[0],
+    }
+}
+
+fn solver(alpha_deg: f64) -> KinetoStatics {
+    KinetoStatics::new(reference(), MassModel::default(), alpha_deg.to_radians()).unwrap()
+}
+
+/// Power balance (drive power = d(KE)/dt − gravity, soil and cam power) to 1e-6 of the peak drive
+/// power, and the global moment about O to round-off, at 40 and 240 r/min with the oracle's loads; the
+/// driving torque range and the peak mesh forces match the oracle (−1.834 … 9.737 N·m, f23 ≤ 789.3 N,
+/// f12 ≤ 967.4 N at 40 r/min; −1.744 … 13.311 N·m at 240 r/min).
+#[test]
+fn kinetostatics_balance_and_oracle() {
+    let k = solver(20.0);
+    let (m2, c2, j2) = k.intermediate_mass();
+    assert!(
+        (m2 - 0.205).abs() < 1e-3 && ((c2[0].hypot(c2[1])) * 1e3 - 4.57).abs() < 0.02,
+        "{m2} {c2:?}"
+    );
+    assert!(
+        (j2 + m2 * (c2[0] * c2[0] + c2[1] * c2[1]) - 8.940e-5).abs() < 2e-7,
+        "{j2}"
+    );
+    for (rpm, lo, hi, f23_max, f12_max) in [
+        (40.0, -1.834, 9.737, Some(789.3), Some(967.4)),
+        (240.0, -1.744, 13.311, None, None),
+    ] {
+        let omega = rpm * TAU / 60.0;
+        let n = 7200;
+        let (mut tmin, mut tmax, mut pmax, mut res, mut mres) =
+            (9e9f64, -9e9f64, 0.0f64, 0.0f64, 0.0f64);
+        let (mut f23m, mut f12m) = (0.0f64, 0.0f64);
+        let mut flips = 0;
+        let mut last_flank = 0.0;
+        for i in 0..n {
+            let phi = TAU * i as f64 / n as f64;
+            let l = k.solve(phi, omega, oracle_soil(&k, phi, omega));
+            tmin = tmin.min(l.drive_torque);
+            tmax = tmax.max(l.drive_torque);
+            pmax = pmax.max(l.drive_power.abs());
+            res = res.max(l.power_residual.abs());
+            mres = mres.max(l.moment_residual.abs());
+            f23m = f23m.max(l.mesh_23.0);
+            f12m = f12m.max(l.mesh_12.0);
+            if last_flank != 0.0 && l.flank_23 != last_flank {
+                flips += 1;
+            }
+            last_flank = l.flank_23;
+        }
+        eprintln!(
+            "{rpm} r/min: Td {tmin:.4}..{tmax:.4} N·m, f23 ≤ {f23m:.1} N, f12 ≤ {f12m:.1} N, \
+             power residual {res:.2e} W of {pmax:.2} W, moment residual {mres:.1e} N·m, flank changes {flips}"
+        );
+        assert!(
+            res <= 1e-6 * pmax,
+            "{rpm} r/min: power residual {res:e} W of {pmax} W"
+        );
+        assert!(mres < 1e-9, "{rpm} r/min: moment residual {mres:e}");
+        assert!(
+            (tmin - lo).abs() < 0.02 && (tmax - hi).abs() < 0.02,
+            "{rpm} r/min: Td {tmin}..{tmax}"
+        );
+        if let (Some(a), Some(b)) = (f23_max, f12_max) {
+            assert!(
+                (f23m - a).abs() < 1.5 && (f12m - b).abs() < 1.5,
+                "f23 {f23m} f12 {f12m}"
+            );
+            assert_eq!(flips, 2, "the 2–3 mesh changes flank twice a turn");
+        }
+    }
+}
+
+/// Line-of-action checks the power balance cannot make (spec §5): with α = 0 each mesh force lies
+/// along the common pitch tangent; with circular gears (k = 0) the radial / tangential ratio is tan α.
+#[test]
+fn line_of_action_direction() {
+    let k = solver(0.0);
+    for i in 0..36 {
+        let phi = TAU * i as f64 / 36.0;
+        let l = k.solve(phi, 4.0, oracle_soil(&k, phi, 4.0));
+        for (w, t) in [(l.mesh_12.1, l.tangents.0), (l.mesh_23.1, l.tangents.1)] {
+            assert!(
+                (w[0] * t[1] - w[1] * t[0]).abs() < 1e-12,
+                "α = 0: force along the tangent"
+            );
+        }
+    }
+    let mut p = TrainParams::reference();
+    p.curve = PitchCurve::new(0.029, 0.0, 1.0, 1).unwrap();
+    let circ = KinetoStatics::new(
+        GearTrain::new(p).unwrap(),
+        MassModel::default(),
+        20f64.to_radians(),
+    )
+    .unwrap();
+    for i in 0..36 {
+        let phi = TAU * i as f64 / 36.0;
+        let l = circ.solve(
+            phi,
+            4.0,
+            SoilLoad {
+                force: [3.0, -10.0],
+                torque_about_b: 1.5,
+            },
+        );
+        let s = circ.train().state(phi);
+        let u = [s.b[0] - s.c[0], s.b[1] - s.c[1]];
+        let nu = (u[0] * u[0] + u[1] * u[1]).sqrt();
+        let u = [u[0] / nu, u[1] / nu];
+        let w = l.mesh_23.1;
+        let radial = (w[0] * u[0] + w[1] * u[1]).abs();
+        let tangential = (w[0] * -u[1] + w[1] * u[0]).abs();
+        assert!((radial / tangential - 20f64.to_radians().tan()).abs() < 1e-12);
     }
 }

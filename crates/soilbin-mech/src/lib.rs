@@ -12,9 +12,11 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod kinetostatics;
 pub mod pitch;
 pub mod train;
 
 pub use error::{MechError, MechResult};
+pub use kinetostatics::{KinetoStatics, Loads, MassModel, SoilLoad};
 pub use pitch::{closure_center_distance, closure_residual, PitchCurve};
 pub use train::{cycle, GearTrain, TrainParams, TrainState};
