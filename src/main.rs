@@ -2,6 +2,7 @@
 //! errors to exit codes (0 done, 1 the run failed or was stopped, 2 bad input).
 
 mod checkpoint;
+mod mechanism_cmd;
 
 use clap::{Parser, Subcommand};
 use glam::DVec3;
@@ -50,6 +51,25 @@ enum Command {
         /// The scene file (RON).
         scene: PathBuf,
     },
+    /// Run the transplanting mechanism alone over one carrier revolution: kinematics and kineto-static
+    /// loads (bearings, meshes, driving torque, support reaction), logged and plotted.
+    Mechanism {
+        /// A scene with a mechanism block, or a file holding only Mechanism(...).
+        file: PathBuf,
+        /// Carrier speed (r/min); default the file's speed_rpm.
+        #[arg(long)]
+        rpm: Option<f64>,
+        /// Soil load: `none` (default), `synthetic` (the paper's size over 216–339°), or a CSV with
+        /// columns carrier_angle_deg, fx_n, fy_n, torque_nm.
+        #[arg(long, default_value = "none")]
+        soil_load: String,
+        /// The log (default out/<file stem>-mechanism.mcap).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Folder for the plots (default out/<file stem>-mechanism/).
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
     /// Summarise a log (scene, simulated span, topics and counts, final diagnostics), export a JSON
     /// topic to CSV, or the particle frames to VTK for ParaView.
     Replay {
@@ -86,6 +106,13 @@ fn main() -> ExitCode {
             quiet,
         } => run(&scene, out, threads, quiet),
         Command::Check { scene } => check(&scene),
+        Command::Mechanism {
+            file,
+            rpm,
+            soil_load,
+            out,
+            plots,
+        } => mechanism(&file, rpm, &soil_load, out, plots),
         Command::Replay {
             log,
             topic,
@@ -158,6 +185,86 @@ fn restore(ls: &LoadedScene, from: &str, sim: &mut Simulation) -> Result<(), Sce
         ));
     }
     sim.restore(state).map_err(|e| at(e.to_string()))
+}
+
+fn mechanism(
+    file: &Path,
+    rpm: Option<f64>,
+    soil: &str,
+    out: Option<PathBuf>,
+    plots: Option<PathBuf>,
+) -> ExitCode {
+    let lm = match soilbin_scene::load_mechanism(file) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    let model = match soilbin_scene::mechanism_model(&lm) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    let rpm = rpm.unwrap_or(model.speed_rpm);
+    if !(rpm.is_finite() && rpm != 0.0) {
+        eprintln!("error: --rpm must be a non-zero number, found {rpm}");
+        return ExitCode::from(2);
+    }
+    let source = match soil {
+        "none" => mechanism_cmd::SoilSource::None,
+        "synthetic" => mechanism_cmd::SoilSource::Synthetic,
+        csv => match mechanism_cmd::read_soil_csv(Path::new(csv)) {
+            Ok(rows) => mechanism_cmd::SoilSource::Table(rows),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+    };
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "mechanism".into());
+    let log = out.unwrap_or_else(|| PathBuf::from(format!("out/{stem}-mechanism.mcap")));
+    let plots = plots.unwrap_or_else(|| PathBuf::from(format!("out/{stem}-mechanism")));
+    let info = RunInfo {
+        version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: option_env!("SOILBIN_GIT_COMMIT").map(str::to_string),
+        threads: 1,
+        seed: 0,
+        started_utc: utc_now(),
+        scene_name: stem.clone(),
+        scene_ron: lm.text.clone(),
+        scene_path: file.display().to_string(),
+    };
+    match mechanism_cmd::run(&model, rpm, &source, &log, &plots, &info) {
+        Ok(s) => {
+            println!(
+                "mechanism {stem} at {rpm} r/min, soil load {soil}: driving torque {:.3} … {:.3} N·m \
+                 (peak at {:.1}°), support reaction up to {:.1} N at {:.1}°, mesh forces up to {:.1} N \
+                 (sun–intermediate) and {:.1} N (intermediate–planet); power balance {:.1e} of the peak",
+                s.drive_min.0,
+                s.drive_peak.0,
+                s.drive_peak.1,
+                s.support_peak.0,
+                s.support_peak.1,
+                s.mesh_peaks.0,
+                s.mesh_peaks.1,
+                s.power_residual
+            );
+            for f in &s.files {
+                println!("wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
 }
 
 fn check(scene: &Path) -> ExitCode {

@@ -312,8 +312,18 @@ fn shipped_scenes_check() {
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "ron") {
-            let ls = soilbin_scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
-            build(&ls).unwrap_or_else(|e| panic!("{e}"));
+            let text = std::fs::read_to_string(&p).unwrap();
+            let body: String = text
+                .lines()
+                .filter(|l| !l.trim_start().starts_with("//"))
+                .collect();
+            if body.trim_start().starts_with("Mechanism") {
+                let m = soilbin_scene::load_mechanism(&p).unwrap_or_else(|e| panic!("{e}"));
+                soilbin_scene::mechanism_model(&m).unwrap_or_else(|e| panic!("{e}"));
+            } else {
+                let ls = soilbin_scene::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                build(&ls).unwrap_or_else(|e| panic!("{e}"));
+            }
         }
     }
 }
@@ -494,4 +504,105 @@ fn sigterm_finishes_the_log() {
     let s = soilbin_log::read_summary(&dir.join("long.mcap")).unwrap();
     assert!(s.span_s.1 > 0.0 && s.span_s.1 < 50.0);
     assert!(s.topics.iter().any(|t| t.0 == "/checkpoint" && t.2 >= 1));
+}
+
+/// `soilbin mechanism` runs the shipped mechanism over a revolution: a log with /mechanism/state and
+/// the six plots; bad parameters and a bad soil-load CSV are answered with the field or line.
+#[test]
+fn mechanism_command() {
+    let dir = temp_dir("mechanism");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/mechanism-reference.ron");
+    let log = dir.join("m.mcap");
+    let plots = dir.join("plots");
+    let out = Command::new(bin())
+        .args([
+            "mechanism",
+            scene.to_str().unwrap(),
+            "--soil-load",
+            "synthetic",
+            "--out",
+        ])
+        .arg(&log)
+        .arg("--plots")
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("driving torque") && text.contains("power balance"),
+        "{text}"
+    );
+    let s = soilbin_log::read_summary(&log).unwrap();
+    assert!(
+        s.topics
+            .iter()
+            .any(|t| t.0 == "/mechanism/state" && t.2 == 721),
+        "{:?}",
+        s.topics
+    );
+    for f in [
+        "trajectory",
+        "ratios",
+        "bearing_forces",
+        "mesh_forces",
+        "drive_torque",
+        "support_reaction",
+    ] {
+        let p = plots.join(format!("{f}.png"));
+        assert!(
+            std::fs::metadata(&p)
+                .map(|m| m.len() > 10_000)
+                .unwrap_or(false),
+            "{}",
+            p.display()
+        );
+    }
+    // a CSV soil load reproduces the same run when it holds the same numbers
+    let csv = dir.join("soil.csv");
+    std::fs::write(
+        &csv,
+        "carrier_angle_deg,fx_n,fy_n,torque_nm\n0,0,0,0\n216,0,0,0\n280,5,-3,0.5\nx,1,2,3\n",
+    )
+    .unwrap();
+    let out = Command::new(bin())
+        .args([
+            "mechanism",
+            scene.to_str().unwrap(),
+            "--soil-load",
+            csv.to_str().unwrap(),
+            "--plots",
+        ])
+        .arg(&plots)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("soil.csv:5") && err.contains("carrier_angle_deg"),
+        "{err}"
+    );
+    let bad = dir.join("bad.ron");
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(&scene)
+            .unwrap()
+            .replace("deformation: 1.44", "deformation: 0.5"),
+    )
+    .unwrap();
+    let out = Command::new(bin())
+        .args(["mechanism", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("gears.deformation") && err.contains("1/2") && err.contains("bad.ron:"),
+        "{err}"
+    );
 }

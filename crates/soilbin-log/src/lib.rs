@@ -144,6 +144,68 @@ pub struct ProbeRecord {
     pub torque_nm: [f64; 3],
 }
 
+/// `/mechanism/state` (spec `mcap-topics.md`; the mechanism plane's x, y with y up, origin O).
+#[derive(Debug, Clone, Serialize)]
+pub struct MechanismStateRecord {
+    /// Time (s).
+    pub time_s: f64,
+    /// Carrier angle φ (deg).
+    pub carrier_angle_deg: f64,
+    /// Carrier speed (r/min).
+    pub carrier_speed_rpm: f64,
+    /// Absolute arm angle Φ (deg).
+    pub arm_angle_deg: f64,
+    /// Planet angle relative to the carrier (deg).
+    pub planet_rel_angle_deg: f64,
+    /// Intermediate angle relative to the carrier (deg).
+    pub intermediate_rel_angle_deg: f64,
+    /// Planet speed relative to the carrier over the carrier speed, i13.
+    pub i13: f64,
+    /// Claw tip [x, y, 0] (m).
+    pub tip_position_m: [f64; 3],
+    /// Driving torque on the carrier (N·m).
+    pub drive_torque_nm: f64,
+    /// Carrier bearing at O (N).
+    pub bearing_o_n: [f64; 3],
+    /// Intermediate pin at C (N).
+    pub bearing_c_n: [f64; 3],
+    /// Planet pin at B (N).
+    pub bearing_b_n: [f64; 3],
+    /// Sun–intermediate mesh force magnitude (N).
+    pub mesh_12_n: f64,
+    /// Intermediate–planet mesh force magnitude (N).
+    pub mesh_23_n: f64,
+    /// Support reaction of the frame on the mechanism (N).
+    pub support_n: [f64; 3],
+    /// Soil force on the arm (N).
+    pub soil_force_n: [f64; 3],
+    /// Soil moment on the arm about the planet axis (N·m).
+    pub soil_torque_nm: f64,
+}
+
+impl Record for MechanismStateRecord {
+    const SCHEMA: &'static str = "soilbin.MechanismState";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("time_s", "number"),
+        ("carrier_angle_deg", "number"),
+        ("carrier_speed_rpm", "number"),
+        ("arm_angle_deg", "number"),
+        ("planet_rel_angle_deg", "number"),
+        ("intermediate_rel_angle_deg", "number"),
+        ("i13", "number"),
+        ("tip_position_m", "vec3"),
+        ("drive_torque_nm", "number"),
+        ("bearing_o_n", "vec3"),
+        ("bearing_c_n", "vec3"),
+        ("bearing_b_n", "vec3"),
+        ("mesh_12_n", "number"),
+        ("mesh_23_n", "number"),
+        ("support_n", "vec3"),
+        ("soil_force_n", "vec3"),
+        ("soil_torque_nm", "number"),
+    ];
+}
+
 /// A JSON record type with its schema name and field list (for the jsonschema).
 pub trait Record: Serialize {
     /// Schema name (`soilbin.Diagnostics`).

@@ -87,12 +87,94 @@ pub fn plot(
     }
 }
 
+/// A named series of (x, y) points, with optional marked points (drawn as dots with labels).
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    /// Legend name.
+    pub name: String,
+    /// The points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Draws series against each other into `out` (.png or .svg); `marks` are labelled dots; `equal`
+/// keeps one unit the same length on both axes (for trajectories).
+pub fn plot_series(
+    series: &[Series],
+    marks: &[(String, f64, f64)],
+    labels: (&str, &str),
+    out: &Path,
+    title: &str,
+    equal: bool,
+) -> Result<(), String> {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let data: Vec<Vec<(f64, f64)>> = series.iter().map(|s| s.points.clone()).collect();
+    let names: Vec<&str> = series.iter().map(|s| s.name.as_str()).collect();
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let size = if equal { (900, 900) } else { (1000, 600) };
+    let opts = DrawOptions {
+        labels,
+        marks,
+        equal,
+    };
+    match ext.as_str() {
+        "png" => draw_with(
+            BitMapBackend::new(out, size).into_drawing_area(),
+            &data,
+            &names,
+            title,
+            &opts,
+        ),
+        "svg" => draw_with(
+            SVGBackend::new(out, size).into_drawing_area(),
+            &data,
+            &names,
+            title,
+            &opts,
+        ),
+        _ => Err(format!(
+            "{}: the plot file must end in .png or .svg",
+            out.display()
+        )),
+    }
+}
+
+struct DrawOptions<'a> {
+    labels: (&'a str, &'a str),
+    marks: &'a [(String, f64, f64)],
+    equal: bool,
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     data: &[Vec<(f64, f64)>],
     x: &str,
     ys: &[&str],
     title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let joined = ys.join(", ");
+    let opts = DrawOptions {
+        labels: (x, &joined),
+        marks: &[],
+        equal: false,
+    };
+    draw_with(root, data, ys, title, &opts)
+}
+
+fn draw_with<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    data: &[Vec<(f64, f64)>],
+    ys: &[&str],
+    title: &str,
+    opts: &DrawOptions,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -116,6 +198,17 @@ where
     if x1 <= x0 {
         x1 = x0 + 1.0;
     }
+    if opts.equal {
+        // same scale on both axes: widen the narrower range about its centre
+        let span = (x1 - x0).max(y1 - y0);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        (x0, x1, y0, y1) = (
+            cx - 0.5 * span,
+            cx + 0.5 * span,
+            cy - 0.5 * span,
+            cy + 0.5 * span,
+        );
+    }
     let pad = if y1 > y0 { 0.05 * (y1 - y0) } else { 1.0 };
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 24))
@@ -126,8 +219,8 @@ where
         .map_err(e)?;
     chart
         .configure_mesh()
-        .x_desc(x)
-        .y_desc(ys.join(", "))
+        .x_desc(opts.labels.0)
+        .y_desc(opts.labels.1)
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(e)?;
@@ -140,6 +233,18 @@ where
             .legend(move |(a, b)| {
                 PathElement::new(vec![(a, b), (a + 20, b)], color.stroke_width(2))
             });
+    }
+    for (label, mx, my) in opts.marks {
+        chart
+            .draw_series(std::iter::once(Circle::new((*mx, *my), 4, RED.filled())))
+            .map_err(e)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                label.clone(),
+                (*mx, *my),
+                ("sans-serif", 13).into_font().color(&RED),
+            )))
+            .map_err(e)?;
     }
     chart
         .configure_series_labels()

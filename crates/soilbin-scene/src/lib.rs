@@ -9,10 +9,12 @@
 pub mod build;
 pub mod draw;
 pub mod error;
+pub mod mechanism;
 pub mod schema;
 pub mod stl;
 
 pub use build::{build, load, parse, Built, LoadedScene, RPM};
 pub use error::{locate, SceneError, Seg};
+pub use mechanism::{load_mechanism, mechanism_model, LoadedMechanism, MechanismModel};
 pub use schema::Scene;
 pub use stl::{degenerate_warning, load_stl, GeometryFileError, StlPlacement};

@@ -1,0 +1,171 @@
+//! The `mechanism` block (spec `scene-format.md`, Mechanism): from the file's fields (m, degrees, r/min)
+//! to the mechanism crate's SI parameters. A mechanism file is a scene with a mechanism, or a file
+//! holding only `Mechanism(...)`.
+
+use crate::build::parse;
+use crate::error::{key, SceneError, Seg};
+use crate::schema::{ArmShapeDef, GearsDef, MechanismDef};
+use soilbin_mech::{GearTrain, KinetoStatics, MassModel, PitchCurve, TrainParams};
+use std::path::{Path, PathBuf};
+
+/// A mechanism read from a file.
+#[derive(Debug, Clone)]
+pub struct LoadedMechanism {
+    /// The file.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// The block.
+    pub def: MechanismDef,
+    /// Where the block sits in the file (`mechanism` inside a scene, nothing for a bare block).
+    pub prefix: Vec<Seg>,
+}
+
+/// Reads a scene with a mechanism block, or a bare `Mechanism(...)` file.
+pub fn load_mechanism(path: &Path) -> Result<LoadedMechanism, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        path: String::new(),
+        message: format!("cannot read the mechanism file: {e}"),
+        source_line: None,
+    })?;
+    let bare = text.trim_start_matches(|c: char| c.is_whitespace());
+    let is_bare = strip_comments(bare).trim_start().starts_with("Mechanism");
+    if is_bare {
+        let options = ron::Options::default().with_default_extension(
+            ron::extensions::Extensions::IMPLICIT_SOME
+                | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+        );
+        let def: MechanismDef = options.from_str(&text).map_err(|e| SceneError {
+            file: path.to_path_buf(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            path: String::new(),
+            message: e.code.to_string(),
+            source_line: text
+                .lines()
+                .nth(e.span.start.line.saturating_sub(1))
+                .map(str::to_string),
+        })?;
+        return Ok(LoadedMechanism {
+            path: path.to_path_buf(),
+            text,
+            def,
+            prefix: vec![],
+        });
+    }
+    let scene = parse(path, &text)?;
+    let def = scene.mechanism.clone().ok_or_else(|| {
+        SceneError::at(
+            path,
+            &text,
+            &[],
+            "expected a `mechanism: Some(Mechanism(...))` block or a file holding only Mechanism(...)",
+        )
+    })?;
+    Ok(LoadedMechanism {
+        path: path.to_path_buf(),
+        text,
+        def,
+        prefix: vec![key("mechanism")],
+    })
+}
+
+fn strip_comments(s: &str) -> String {
+    s.lines()
+        .map(|l| l.split("//").next().unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The mechanism as the solver needs it.
+#[derive(Debug, Clone)]
+pub struct MechanismModel {
+    /// Train parameters (SI).
+    pub params: TrainParams,
+    /// Kineto-static solver (spec §4 masses).
+    pub solver: KinetoStatics,
+    /// Carrier speed from the file (r/min).
+    pub speed_rpm: f64,
+    /// Carrier angle at t = 0 (rad).
+    pub start_angle: f64,
+}
+
+/// Builds the train and the solver; errors point at the field.
+pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneError> {
+    let d = &lm.def;
+    let at = |fields: &[&str], msg: String| {
+        let mut p = lm.prefix.clone();
+        p.extend(fields.iter().map(|f| key(f)));
+        SceneError::at(&lm.path, &lm.text, &p, msg)
+    };
+    if !(d.speed_rpm.is_finite() && d.speed_rpm != 0.0) {
+        return Err(at(
+            &["speed_rpm"],
+            format!(
+                "expected a non-zero carrier speed (r/min), found {}",
+                d.speed_rpm
+            ),
+        ));
+    }
+    let GearsDef::ModifiedElliptical {
+        semi_major_axis,
+        eccentricity,
+        deformation,
+        order,
+        center_angle_deg,
+        sun_phase_deg,
+        pressure_angle_deg,
+        face_width,
+    } = d.gears.clone();
+    let curve =
+        PitchCurve::new(semi_major_axis, eccentricity, deformation, order).map_err(|e| {
+            let field = match e.what.as_str() {
+                "semi_major_axis" => "semi_major_axis",
+                "eccentricity" => "eccentricity",
+                "deformation" => "deformation",
+                "order" => "order",
+                _ => "",
+            };
+            let mut f = vec!["gears"];
+            if !field.is_empty() {
+                f.push(field);
+            }
+            at(&f, e.to_string())
+        })?;
+    // the arm's shape (parametric or STL) is for particle contact; the kinematics need only L and Φ0
+    let _ = matches!(d.arm.shape, ArmShapeDef::Stl { .. });
+    let params = TrainParams {
+        curve,
+        center_angle: center_angle_deg.to_radians(),
+        c_side: 1.0,
+        sun_phase: sun_phase_deg.to_radians(),
+        arm_length: d.arm.length,
+        arm_install_angle: d.arm.install_angle_deg.to_radians(),
+        carrier_offset: 0.0,
+        center_distance: None,
+    };
+    let train = GearTrain::new(params).map_err(|e| {
+        let f: &[&str] = match e.what.as_str() {
+            "center_angle_deg" => &["gears", "center_angle_deg"],
+            "arm length" => &["arm", "length"],
+            _ => &["gears"],
+        };
+        at(f, e.to_string())
+    })?;
+    let mass = MassModel {
+        gear_face_width: face_width.unwrap_or(0.010),
+        ..MassModel::default()
+    };
+    let alpha = pressure_angle_deg.unwrap_or(20.0).to_radians();
+    let solver = KinetoStatics::new(train, mass, alpha)
+        .map_err(|e| at(&["gears", "pressure_angle_deg"], e.to_string()))?;
+    Ok(MechanismModel {
+        params,
+        solver,
+        speed_rpm: d.speed_rpm,
+        start_angle: d.start_angle_deg.to_radians(),
+    })
+}
