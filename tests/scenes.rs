@@ -288,8 +288,8 @@ fn cli_runs_checks_and_logs() {
 fn unstable_run_stops_with_a_diagnosis_and_a_valid_log() {
     let dir = temp_dir("unstable");
     let scene = dir.join("fast.ron");
-    // 300 m/s into the floor: the overlap passes half the radius within one step
-    let text = GOOD.replace("velocity: (0.0, 0.0, -0.5)", "velocity: (0.0, 0.0, -300.0)");
+    // 50 m/s into the floor: the Hertz overlap would reach 0.75 R, past the bound 0.5 R
+    let text = GOOD.replace("velocity: (0.0, 0.0, -0.5)", "velocity: (0.0, 0.0, -50.0)");
     std::fs::write(&scene, &text).unwrap();
     let out = Command::new(bin())
         .args(["run", scene.to_str().unwrap(), "--quiet"])
@@ -304,6 +304,21 @@ fn unstable_run_stops_with_a_diagnosis_and_a_valid_log() {
     let s = soilbin_log::read_summary(&dir.join("out.mcap")).unwrap();
     assert!(s.topics.iter().any(|t| t.0 == "/diagnostics" && t.2 >= 2));
     assert!(s.span_s.1 < 2.0e-3);
+
+    // 500 m/s: more than half a radius per step, the energy is blowing up
+    let text = GOOD.replace("velocity: (0.0, 0.0, -0.5)", "velocity: (0.0, 0.0, -500.0)");
+    std::fs::write(&scene, &text).unwrap();
+    let out = Command::new(bin())
+        .args(["run", scene.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("blowing up") && err.contains("particle id 0"),
+        "{err}"
+    );
+    assert!(soilbin_log::read_summary(&dir.join("out.mcap")).is_ok());
 }
 
 #[test]

@@ -83,6 +83,13 @@ pub enum InstabilityCause {
         /// The bound that was passed.
         bound: f64,
     },
+    /// A particle moved more than the overlap bound × its radius in one step: the energy is blowing up.
+    Runaway {
+        /// Its speed (m/s).
+        speed: f64,
+        /// The speed that covers the bound in one step (m/s).
+        limit: f64,
+    },
     /// A particle–wall overlap exceeded the allowed fraction of the radius.
     WallOverlap {
         /// Index of the wall.
@@ -149,6 +156,12 @@ impl fmt::Display for Instability {
                 f,
                 "overlap with particle id {other_id} is {relative_overlap:.3} of the smaller radius \
                  (bound {bound}); reduce the time step or the impact speed, or raise the stiffness"
+            ),
+            InstabilityCause::Runaway { speed, limit } => write!(
+                f,
+                "it moves at {speed:.4e} m/s, past {limit:.4e} m/s, the speed that covers the overlap \
+                 bound in one step: the energy is blowing up; reduce the time step or find the source \
+                 of energy (a wall moving too fast, overlapping particles at the start)"
             ),
             InstabilityCause::WallOverlap { wall, relative_overlap, bound } => write!(
                 f,

@@ -776,13 +776,24 @@ impl Simulation {
             self.rebuild_neighbours();
         }
         let t0 = Instant::now();
-        let disp2 = step::kick_drift(&mut self.particles, &self.nb.x_ref, dt);
+        let drift = step::kick_drift(
+            &mut self.particles,
+            &self.nb.x_ref,
+            dt,
+            self.model.overlap_bound,
+        );
+        let disp2 = drift.disp2;
         let t1 = Instant::now();
         self.times.kick_drift += t1 - t0;
         self.time += dt;
         self.steps += 1;
         if disp2.is_nan() {
             return Err(self.non_finite());
+        }
+        if let Some(i) = drift.runaway {
+            let speed = self.particles.velocity[i].length();
+            let limit = self.model.overlap_bound * self.particles.radius[i] / dt;
+            return Err(self.instability(i, InstabilityCause::Runaway { speed, limit }));
         }
         self.move_walls(self.time);
         if disp2 > self.nb.trigger_squared() || self.walls_moved() {

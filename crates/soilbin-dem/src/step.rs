@@ -47,9 +47,17 @@ impl OverlapPeak {
     }
 }
 
-/// Stage 1: first half kick and drift. Returns the largest squared displacement since the last
-/// rebuild (NaN-propagating, so a non-finite particle forces a check).
-pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64) -> f64 {
+/// What the drift found: the largest squared displacement since the last rebuild (NaN if a position
+/// is not finite) and the first particle that moved more than `overlap_bound` of its radius in one step.
+pub(crate) struct Drift {
+    pub disp2: f64,
+    pub runaway: Option<usize>,
+}
+
+/// Stage 1: first half kick and drift. A particle that travels more than `overlap_bound` × R in one
+/// step cannot be resolved by contact (its overlap could pass the bound within the step): the energy
+/// is blowing up, and it is reported.
+pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64, overlap_bound: f64) -> Drift {
     let half = 0.5 * dt;
     let Particles {
         position,
@@ -59,9 +67,10 @@ pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64) -> f64 {
         inv_inertia,
         force,
         torque,
+        radius,
         ..
     } = p;
-    position
+    let (disp2, runaway) = position
         .par_chunks_mut(ROW_CHUNK)
         .zip(velocity.par_chunks_mut(ROW_CHUNK))
         .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
@@ -69,26 +78,39 @@ pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64) -> f64 {
         .map(|(ch, ((x, v), w))| {
             let base = ch * ROW_CHUNK;
             let mut worst: f64 = 0.0;
+            let mut runaway = None;
             for k in 0..x.len() {
                 let i = base + k;
                 v[k] += half * inv_mass[i] * force[i];
                 w[k] += half * inv_inertia[i] * torque[i];
-                x[k] += dt * v[k];
+                let step = dt * v[k];
+                x[k] += step;
+                let reach = overlap_bound * radius[i];
+                if runaway.is_none() && step.length_squared() > reach * reach {
+                    runaway = Some(i);
+                }
                 let d2 = (x[k] - x_ref[i]).length_squared();
                 worst = if d2.is_nan() { f64::NAN } else { worst.max(d2) };
             }
-            worst
+            (worst, runaway)
         })
         .reduce(
-            || 0.0,
+            || (0.0, None),
             |a, b| {
-                if a.is_nan() || b.is_nan() {
+                let d = if a.0.is_nan() || b.0.is_nan() {
                     f64::NAN
                 } else {
-                    a.max(b)
-                }
+                    a.0.max(b.0)
+                };
+                let r = match (a.1, b.1) {
+                    (Some(x), Some(y)) => Some(x.min(y)),
+                    (x, None) => x,
+                    (None, y) => y,
+                };
+                (d, r)
             },
-        )
+        );
+    Drift { disp2, runaway }
 }
 
 /// Stage 3a: every particle pair once. Returns the largest δ / min(R_i, R_j).
