@@ -11,11 +11,13 @@
 
 #![warn(missing_docs)]
 
+pub mod arm;
 pub mod error;
 pub mod kinetostatics;
 pub mod pitch;
 pub mod train;
 
+pub use arm::{mass_properties, MassProperties, ParametricArm};
 pub use error::{MechError, MechResult};
 pub use kinetostatics::{KinetoStatics, Loads, MassModel, SoilLoad};
 pub use pitch::{closure_center_distance, closure_residual, PitchCurve};

@@ -91,6 +91,8 @@ pub struct MechanismModel {
     pub speed_rpm: f64,
     /// Carrier angle at t = 0 (rad).
     pub start_angle: f64,
+    /// The arm's surface in the arm frame (origin B, x towards the tip), m.
+    pub arm_mesh: Vec<[glam::DVec3; 3]>,
 }
 
 /// Builds the train and the solver; errors point at the field.
@@ -135,8 +137,29 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
             }
             at(&f, e.to_string())
         })?;
-    // the arm's shape (parametric or STL) is for particle contact; the kinematics need only L and Φ0
-    let _ = matches!(d.arm.shape, ArmShapeDef::Stl { .. });
+    // the arm's shape is for particle contact; the kinematics need only L and Φ0, but a bad shape is
+    // reported now, not when a co-simulation first needs it
+    let arm_mesh = match &d.arm.shape {
+        ArmShapeDef::Parametric { width, claw_length } => {
+            let arm = soilbin_mech::ParametricArm::new(d.arm.length, *width, *claw_length)
+                .map_err(|e| at(&["arm", "shape"], e.to_string()))?;
+            arm.triangles()
+        }
+        ArmShapeDef::Stl { path, scale } => {
+            let file = if Path::new(path).is_absolute() {
+                PathBuf::from(path)
+            } else {
+                lm.path.parent().unwrap_or(Path::new("")).join(path)
+            };
+            let placement = crate::stl::StlPlacement {
+                scale: *scale,
+                ..Default::default()
+            };
+            let (mesh, _) = crate::stl::load_stl(&file, placement)
+                .map_err(|e| at(&["arm", "shape"], e.to_string()))?;
+            soilbin_dem::WallShape::triangles(&mesh).unwrap_or_default()
+        }
+    };
     let params = TrainParams {
         curve,
         center_angle: center_angle_deg.to_radians(),
@@ -167,5 +190,6 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
         solver,
         speed_rpm: d.speed_rpm,
         start_angle: d.start_angle_deg.to_radians(),
+        arm_mesh,
     })
 }
