@@ -392,7 +392,7 @@ fn line_of_action_direction() {
 /// (L, 0, 0), and its volume and centre of mass from the closed-mesh integrals.
 #[test]
 fn parametric_arm_mesh_for_contact() {
-    let arm = ParametricArm::new(0.318, 0.03, 0.05).unwrap();
+    let arm = ParametricArm::new(318.0 * 1e-3, 0.03, 0.05).unwrap();
     let t = arm.triangles();
     let (mesh, report) = soilbin_dem::TriangleMesh::from_triangles(&t).unwrap();
     assert_eq!(report.degenerate_dropped, 0);
@@ -401,7 +401,7 @@ fn parametric_arm_mesh_for_contact() {
     let mp = mass_properties(&t, 2700.0).unwrap();
     assert!((mp.mass / 2700.0 - arm.volume()).abs() < 1e-15);
     // the box part's centroid is at (L − c)/2, the pyramid's at x1 + c/4
-    let (x1, c) = (0.318 - 0.05, 0.05);
+    let (x1, c) = (318.0 * 1e-3 - 0.05, 0.05);
     let (vb, vp) = (0.03f64.powi(2) * x1, 0.03f64.powi(2) * c / 3.0);
     let cx = (vb * x1 / 2.0 + vp * (x1 + c / 4.0)) / (vb + vp);
     assert!((mp.com.x - cx).abs() < 1e-12, "{} vs {cx}", mp.com.x);

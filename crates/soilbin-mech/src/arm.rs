@@ -126,7 +126,7 @@ pub fn mass_properties(triangles: &[[DVec3; 3]], density: f64) -> MechResult<Mas
             }
         }
     }
-    if !(vol > 0.0) {
+    if vol.is_nan() || vol <= 0.0 {
         return Err(bad(
             "mesh volume",
             vol,
@@ -224,7 +224,7 @@ mod tests {
 
     #[test]
     fn parametric_arm_is_closed_with_its_tip_at_l() {
-        let arm = ParametricArm::new(0.318, 0.03, 0.05).unwrap();
+        let arm = ParametricArm::new(318.0 * 1e-3, 0.03, 0.05).unwrap();
         let t = arm.triangles();
         // every edge shared by exactly two triangles, in opposite directions
         let mut edges = std::collections::HashMap::new();
@@ -240,7 +240,7 @@ mod tests {
             assert_eq!(edges.get(&(*b, *a)), Some(&1), "edge without its twin");
         }
         let far = t.iter().flatten().map(|p| p.x).fold(0.0, f64::max);
-        assert!((far - 0.318).abs() < 1e-15);
+        assert!((far - 318.0 * 1e-3).abs() < 1e-15);
         let mp = mass_properties(&t, 1000.0).unwrap();
         assert!((mp.mass - 1000.0 * arm.volume()).abs() < 1e-12);
         assert!(mp.com.y.abs() < 1e-15 && mp.com.z.abs() < 1e-15 && mp.com.x > 0.1);
