@@ -571,7 +571,7 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         seed: s.seed,
         started_utc: utc_now(),
         scene_name: s.name.clone(),
-        scene_ron: ls.text.clone(),
+        scene_ron: ls.expanded.clone(),
         scene_path: ls.path.display().to_string(),
     };
     let log = match LogWriter::create(&log_path, &info) {

@@ -39,6 +39,7 @@ fn loaded(text: &str) -> Result<LoadedScene, soilbin_scene::SceneError> {
         path,
         text: text.to_string(),
         scene,
+        expanded: text.to_string(),
     })
 }
 
@@ -618,6 +619,70 @@ fn mechanism_command() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("gears.deformation") && err.contains("1/2") && err.contains("bad.ron:"),
+        "{err}"
+    );
+}
+
+/// A scene can include material files (a calibrated soil): their materials and interactions join the
+/// scene's; a bad value is located in the included file; a name given twice is refused.
+#[test]
+fn material_includes() {
+    let dir = temp_dir("includes");
+    let soil = r#"// calibrated soil
+Materials(
+    materials: {
+        "glass": Material(density: 2500.0, youngs_modulus: 4.8e7, poisson: 0.20),
+    },
+    interactions: [
+        Interaction(between: ("glass", "glass"), restitution: 0.9, static_friction: 0.3,
+                    rolling_friction: 0.01, surface_energy: 0.0),
+    ],
+)"#;
+    std::fs::write(dir.join("glass.ron"), soil).unwrap();
+    let scene = GOOD
+        .replace(
+            "        \"glass\": Material(density: 2500.0, youngs_modulus: 4.8e7, poisson: 0.20),\n",
+            "",
+        )
+        .replace(
+            "        Interaction(between: (\"glass\", \"glass\"), restitution: 0.9, static_friction: 0.3,\n                    rolling_friction: 0.01, surface_energy: 0.0),\n",
+            "",
+        )
+        .replace("    seed: 1,\n", "    seed: 1,\n    includes: [\"glass.ron\"],\n");
+    assert!(!scene.contains("\"glass\": Material") && scene.contains("includes"));
+    let path = dir.join("with-include.ron");
+    std::fs::write(&path, &scene).unwrap();
+    let ls = soilbin_scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(ls.scene.materials.contains_key("glass") && ls.scene.interactions.len() == 2);
+    assert!(ls.expanded.contains("calibrated soil"));
+    build(&ls).unwrap_or_else(|e| panic!("{e}"));
+    // a bad value in the include is reported in the include
+    std::fs::write(
+        dir.join("glass.ron"),
+        soil.replace("restitution: 0.9", "restitution: 1.9"),
+    )
+    .unwrap();
+    let err = soilbin_scene::load(&path).unwrap_err().to_string();
+    assert!(
+        err.contains("glass.ron:7") && err.contains("interactions[0].restitution"),
+        "{err}"
+    );
+    // a material defined twice
+    std::fs::write(
+        dir.join("glass.ron"),
+        soil.replace("\"glass\": Material", "\"steel\": Material"),
+    )
+    .unwrap();
+    let err = soilbin_scene::load(&path).unwrap_err().to_string();
+    assert!(
+        err.contains("includes[0]") && err.contains("\"steel\" is defined both"),
+        "{err}"
+    );
+    // a missing include
+    std::fs::remove_file(dir.join("glass.ron")).unwrap();
+    let err = soilbin_scene::load(&path).unwrap_err().to_string();
+    assert!(
+        err.contains("includes[0]") && err.contains("glass.ron"),
         "{err}"
     );
 }

@@ -21,8 +21,10 @@ pub struct LoadedScene {
     pub path: PathBuf,
     /// Its text, as read.
     pub text: String,
-    /// The parsed scene.
+    /// The parsed scene, with its includes merged in.
     pub scene: Scene,
+    /// The scene text followed by every included file (what the log's metadata records).
+    pub expanded: String,
 }
 
 impl LoadedScene {
@@ -57,16 +59,135 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
         message: format!("cannot read the scene file: {e}"),
         source_line: None,
     })?;
-    let scene = parse(path, &text)?;
+    let mut scene = parse(path, &text)?;
+    let mut expanded = text.clone();
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    for (k, inc) in scene.includes.clone().iter().enumerate() {
+        let here = [key("includes"), Seg::Index(k)];
+        let file = if Path::new(inc).is_absolute() {
+            PathBuf::from(inc)
+        } else {
+            dir.join(inc)
+        };
+        let inc_text = std::fs::read_to_string(&file).map_err(|e| {
+            SceneError::at(
+                path,
+                &text,
+                &here,
+                format!("cannot read the included file {}: {e}", file.display()),
+            )
+        })?;
+        let mf: MaterialsFile = parse_as(&file, &inc_text)?;
+        for (name, m) in &mf.materials {
+            if let Err((field, msg)) = check_material(m) {
+                let mut p = vec![key("materials"), key(name)];
+                if !field.is_empty() {
+                    p.push(key(field));
+                }
+                return Err(SceneError::at(&file, &inc_text, &p, msg));
+            }
+            if scene.materials.contains_key(name) {
+                return Err(SceneError::at(
+                    path,
+                    &text,
+                    &here,
+                    format!(
+                        "material \"{name}\" is defined both here and in {}",
+                        file.display()
+                    ),
+                ));
+            }
+            scene.materials.insert(name.clone(), m.clone());
+        }
+        for (j, it) in mf.interactions.iter().enumerate() {
+            if let Err((field, msg)) = check_interaction(it) {
+                let p = [key("interactions"), Seg::Index(j), key(field)];
+                return Err(SceneError::at(&file, &inc_text, &p, msg));
+            }
+            scene.interactions.push(it.clone());
+        }
+        expanded.push_str(&format!(
+            "\n// ---- included from {} ----\n",
+            file.display()
+        ));
+        expanded.push_str(&inc_text);
+    }
     Ok(LoadedScene {
         path: path.to_path_buf(),
         text,
         scene,
+        expanded,
     })
+}
+
+/// Checks one material's values; the error names the field ("" for the whole entry).
+fn check_material(m: &MaterialDef) -> Result<Material, (&'static str, String)> {
+    let positive = |field: &'static str, v: f64, what: &str| {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err((field, format!("expected a positive {what}, found {v}")))
+        }
+    };
+    positive("density", m.density, "density (kg/m³)")?;
+    if !(m.poisson > -1.0 && m.poisson < 0.5) {
+        return Err((
+            "poisson",
+            format!(
+                "expected a Poisson's ratio in (−1, 0.5), found {}",
+                m.poisson
+            ),
+        ));
+    }
+    match (m.youngs_modulus, m.shear_modulus) {
+        (Some(e), None) => {
+            positive("youngs_modulus", e, "Young's modulus (Pa)")?;
+            Material::new(m.density, e, m.poisson)
+        }
+        (None, Some(g)) => {
+            positive("shear_modulus", g, "shear modulus (Pa)")?;
+            Material::from_shear(m.density, g, m.poisson)
+        }
+        _ => {
+            return Err((
+                "",
+                "expected exactly one of youngs_modulus and shear_modulus".into(),
+            ))
+        }
+    }
+    .map_err(|e| ("", e.to_string()))
+}
+
+/// Checks one interaction's values; the error names the field.
+fn check_interaction(it: &InteractionDef) -> Result<(), (&'static str, String)> {
+    if !(it.restitution > 0.0 && it.restitution <= 1.0) {
+        return Err((
+            "restitution",
+            format!(
+                "expected a coefficient of restitution in (0, 1], found {}",
+                it.restitution
+            ),
+        ));
+    }
+    for (f, v) in [
+        ("static_friction", it.static_friction),
+        ("rolling_friction", it.rolling_friction),
+        ("surface_energy", it.surface_energy),
+    ] {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err((f, format!("expected a finite value ≥ 0, found {v}")));
+        }
+    }
+    Ok(())
 }
 
 /// Parses scene text; `path` names it in errors.
 pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
+    parse_as(path, text)
+}
+
+/// Parses RON text into any schema type, with spans and field paths in errors.
+pub fn parse_as<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, SceneError> {
     let options = ron::Options::default().with_default_extension(
         ron::extensions::Extensions::IMPLICIT_SOME
             | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
@@ -84,7 +205,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
     };
     let mut de = ron::Deserializer::from_str_with_options(text, &options)
         .map_err(|e| spanned(e, "".into()))?;
-    let scene: Scene = match serde_path_to_error::deserialize(&mut de) {
+    let scene: T = match serde_path_to_error::deserialize(&mut de) {
         Ok(s) => s,
         Err(e) => {
             let field = e.path().to_string();
@@ -147,34 +268,13 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
     let mut mats = MaterialSet::new();
     let mut ids: BTreeMap<&str, MaterialId> = BTreeMap::new();
     for (name, m) in &s.materials {
-        let p = |f: &str| vec![key("materials"), key(name), key(f)];
-        positive(&p("density"), m.density, "density (kg/m³)")?;
-        if !(m.poisson > -1.0 && m.poisson < 0.5) {
-            return Err(ls.err(
-                &p("poisson"),
-                format!(
-                    "expected a Poisson's ratio in (−1, 0.5), found {}",
-                    m.poisson
-                ),
-            ));
-        }
-        let material = match (m.youngs_modulus, m.shear_modulus) {
-            (Some(e), None) => {
-                positive(&p("youngs_modulus"), e, "Young's modulus (Pa)")?;
-                Material::new(m.density, e, m.poisson)
+        let material = check_material(m).map_err(|(field, msg)| {
+            let mut p = vec![key("materials"), key(name)];
+            if !field.is_empty() {
+                p.push(key(field));
             }
-            (None, Some(g)) => {
-                positive(&p("shear_modulus"), g, "shear modulus (Pa)")?;
-                Material::from_shear(m.density, g, m.poisson)
-            }
-            _ => {
-                return Err(ls.err(
-                    &[key("materials"), key(name)],
-                    "expected exactly one of youngs_modulus and shear_modulus",
-                ))
-            }
-        }
-        .map_err(|e| ls.err(&[key("materials"), key(name)], e.to_string()))?;
+            ls.err(&p, msg)
+        })?;
         let id = mats
             .add(name, material)
             .map_err(|e| ls.err(&[key("materials"), key(name)], e.to_string()))?;
@@ -209,24 +309,7 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
                 ),
             ));
         }
-        if !(it.restitution > 0.0 && it.restitution <= 1.0) {
-            return Err(ls.err(
-                &p("restitution"),
-                format!(
-                    "expected a coefficient of restitution in (0, 1], found {}",
-                    it.restitution
-                ),
-            ));
-        }
-        for (f, v) in [
-            ("static_friction", it.static_friction),
-            ("rolling_friction", it.rolling_friction),
-            ("surface_energy", it.surface_energy),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err(ls.err(&p(f), format!("expected a finite value ≥ 0, found {v}")));
-            }
-        }
+        check_interaction(it).map_err(|(field, msg)| ls.err(&p(field), msg))?;
         mats.set_interaction(
             a,
             b,

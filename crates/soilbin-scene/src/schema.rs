@@ -54,6 +54,10 @@ pub struct Scene {
     /// A log to restart from (its last checkpoint), relative to the scene file's folder.
     #[serde(default)]
     pub start_from: Option<String>,
+    /// Material files to include (relative to the scene file's folder), each a `Materials(...)` with
+    /// materials and interactions that join the scene's own (a name given twice is an error).
+    #[serde(default)]
+    pub includes: Vec<String>,
     /// Contact-law options (extension; default: the spec's defaults).
     #[serde(default)]
     pub contact_model: ContactModelDef,
@@ -513,4 +517,16 @@ pub enum CouplingDef {
     TwoWay,
     /// The arm moves; soil forces do not act back.
     Kinematic,
+}
+
+/// An included material file: materials and interactions, e.g. a calibrated soil.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Materials")]
+pub struct MaterialsFile {
+    /// Materials by name.
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDef>,
+    /// Interactions.
+    #[serde(default)]
+    pub interactions: Vec<InteractionDef>,
 }
