@@ -148,6 +148,10 @@ fn load(scene: &Path) -> Result<(LoadedScene, Built), ExitCode> {
             eprintln!("{e}");
             ExitCode::from(2)
         })?;
+        // a mechanism starts at its start angle when this run starts
+        if let Some(m) = &mut built.mechanism {
+            m.arm.start_time = built.sim.time();
+        }
     }
     Ok((ls, built))
 }
@@ -443,6 +447,9 @@ struct Recorder {
     started: Instant,
     /// Wall time spent assembling and writing log messages.
     spent: std::time::Duration,
+    mechanism: Option<soilbin_scene::build::SceneMechanism>,
+    /// (min, angle, max, angle) of fx, fy, torque about B while a mechanism runs.
+    peaks: [(f64, f64, f64, f64); 3],
 }
 
 impl Recorder {
@@ -486,6 +493,67 @@ impl Recorder {
                     force_n: vec3(w.force),
                     torque_nm: vec3(w.torque),
                     about_m: vec3(w.point),
+                },
+            )?;
+        }
+        if let Some(m) = &self.mechanism {
+            let w = sim.wall_wrench(m.wall);
+            let r = m.arm.soil_resistance(&w, t);
+            self.log.record(
+                "/soil_resistance",
+                t,
+                &soilbin_log::SoilResistanceRecord {
+                    time_s: t,
+                    carrier_angle_deg: r.carrier_angle_deg,
+                    fx_n: r.force[0],
+                    fy_n: r.force[1],
+                    fz_n: r.force[2],
+                    torque_nm: r.torque_about_b,
+                },
+            )?;
+            for (k, v) in [r.force[0], r.force[1], r.torque_about_b]
+                .into_iter()
+                .enumerate()
+            {
+                let p = &mut self.peaks[k];
+                if v < p.0 {
+                    (p.0, p.1) = (v, r.carrier_angle_deg);
+                }
+                if v > p.2 {
+                    (p.2, p.3) = (v, r.carrier_angle_deg);
+                }
+            }
+            let st = m.arm.state(t);
+            let loads = m.solver.solve(
+                st.carrier,
+                m.arm.omega,
+                soilbin_mech::SoilLoad {
+                    force: [r.force[0], r.force[1]],
+                    torque_about_b: r.torque_about_b,
+                },
+            );
+            let v3 = |a: [f64; 2]| [a[0], a[1], 0.0];
+            self.log.record(
+                "/mechanism/state",
+                t,
+                &soilbin_log::MechanismStateRecord {
+                    time_s: t,
+                    carrier_angle_deg: r.carrier_angle_deg,
+                    carrier_speed_rpm: m.speed_rpm,
+                    arm_angle_deg: st.train.arm.to_degrees(),
+                    planet_rel_angle_deg: st.train.planet_rel.to_degrees(),
+                    intermediate_rel_angle_deg: st.train.intermediate_rel.to_degrees(),
+                    i13: st.train.i13,
+                    tip_position_m: v3(st.train.tip),
+                    drive_torque_nm: loads.drive_torque,
+                    bearing_o_n: v3(loads.bearing_o),
+                    bearing_c_n: v3(loads.bearing_c),
+                    bearing_b_n: v3(loads.bearing_b),
+                    mesh_12_n: loads.mesh_12.0,
+                    mesh_23_n: loads.mesh_23.0,
+                    support_n: v3(loads.support_force),
+                    soil_force_n: r.force,
+                    soil_torque_nm: r.torque_about_b,
                 },
             )?;
         }
@@ -584,6 +652,7 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
     let Built {
         mut sim,
         geometry_names,
+        mechanism,
         ..
     } = built;
     let mut rec = Recorder {
@@ -592,17 +661,22 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         probes: s.output.probes.clone(),
         started: Instant::now(),
         spent: std::time::Duration::ZERO,
+        mechanism,
+        peaks: [(f64::INFINITY, 0.0, f64::NEG_INFINITY, 0.0); 3],
     };
-    let meshes: Vec<GeometryMesh> = s
-        .geometries
+    let meshes: Vec<GeometryMesh> = sim
+        .walls()
         .iter()
-        .zip(sim.walls())
-        .map(|(g, w)| GeometryMesh {
-            name: g.name.clone(),
-            triangles: soilbin_scene::draw::triangles(&g.shape, w)
-                .iter()
-                .map(|t| t.map(|p| p.to_array()))
-                .collect(),
+        .enumerate()
+        .map(|(k, w)| GeometryMesh {
+            name: w.name.clone(),
+            triangles: match s.geometries.get(k) {
+                Some(g) => soilbin_scene::draw::triangles(&g.shape, w),
+                None => w.shape.triangles().unwrap_or_default(),
+            }
+            .iter()
+            .map(|t| t.map(|p| p.to_array()))
+            .collect(),
         })
         .collect();
 
@@ -653,6 +727,14 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
             break;
         }
         psteps += sim.particles().len() as f64;
+        if let Some(m) = &rec.mechanism {
+            // the arm's pose for the coming force evaluation, at t + Δt
+            let st = m.arm.state(sim.time() + dt);
+            if let Err(e) = sim.set_wall_state(m.wall, st.pose, st.velocity, st.angular_velocity) {
+                outcome = Err(format!("the mechanism could not move the arm: {e}"));
+                break;
+            }
+        }
         if let Err(e) = sim.step() {
             outcome = Err(match &e {
                 DemError::Unstable(_) => format!("{e}"),
@@ -696,6 +778,25 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
             .and_then(|_| rec.frame(&sim))
             .and_then(|_| write_checkpoint(&mut rec.log, &s, &sim));
     }
+    let mut peaks_line = None;
+    if rec.mechanism.is_some() && rec.peaks[0].0.is_finite() {
+        let p = rec.peaks;
+        let line = format!(
+            "soil resistance: Fx {:.3} N at {:.1}° … {:.3} N at {:.1}°; Fy {:.3} N at {:.1}° … {:.3} N at {:.1}°; torque about the planet axis {:.4} N·m at {:.1}° … {:.4} N·m at {:.1}°",
+            p[0].0, p[0].1, p[0].2, p[0].3, p[1].0, p[1].1, p[1].2, p[1].3, p[2].0, p[2].1, p[2].2, p[2].3
+        );
+        let mut map = std::collections::BTreeMap::new();
+        for (k, name) in ["fx_n", "fy_n", "torque_nm"].iter().enumerate() {
+            map.insert(format!("{name}_min"), format!("{}", p[k].0));
+            map.insert(format!("{name}_min_at_deg"), format!("{}", p[k].1));
+            map.insert(format!("{name}_max"), format!("{}", p[k].2));
+            map.insert(format!("{name}_max_at_deg"), format!("{}", p[k].3));
+        }
+        if logged.is_ok() {
+            logged = rec.log.metadata("soil_resistance", map);
+        }
+        peaks_line = Some(line);
+    }
     let messages = rec.log.message_count();
     let spent = rec.spent.as_secs_f64();
     let t_fin = Instant::now();
@@ -724,6 +825,9 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
     match outcome {
         Ok(()) => {
             println!("done: {msg}");
+            if let Some(l) = peaks_line {
+                println!("{l}");
+            }
             ExitCode::SUCCESS
         }
         Err(why) => {

@@ -667,7 +667,9 @@ impl Simulation {
         };
         let names: Vec<&str> = self.walls.iter().map(|w| w.name.as_str()).collect();
         let saved: Vec<&str> = state.walls.iter().map(|w| w.name.as_str()).collect();
-        if names != saved {
+        // the saved walls must come first, by name; walls after them are new in this run (a
+        // mechanism's arm entering a settled bed) and keep their built state
+        if saved.len() > names.len() || names[..saved.len()] != saved[..] {
             return Err(bad(
                 "geometries",
                 format!("the checkpoint has {saved:?}, the scene {names:?}"),
@@ -695,8 +697,8 @@ impl Simulation {
             && state.neighbours.pairs.row_start.len() == n + 1
             && state.neighbours.walls.start.len() == n + 1
             && state.rolling.len() == n
-            && state.wall_ref.len() == self.walls.len()
-            && state.wall_wrench.len() == self.walls.len();
+            && state.wall_ref.len() == state.walls.len()
+            && state.wall_wrench.len() == state.walls.len();
         if !consistent {
             return Err(bad(
                 "contents",
@@ -709,6 +711,7 @@ impl Simulation {
             w.angular_velocity = s.angular_velocity;
             w.reference_pose = s.reference_pose;
         }
+        let added = self.walls.len() - state.walls.len();
         self.time = state.time;
         self.steps = state.steps;
         self.particles = state.particles;
@@ -719,11 +722,21 @@ impl Simulation {
         self.feature_forces = state.feature_forces;
         self.rolling = state.rolling;
         self.max_overlap = state.max_overlap;
+        for w in &self.walls[self.walls.len() - added..] {
+            self.wall_ref.push(w.pose);
+            self.wall_wrench.push(Wrench::default());
+            self.feature_forces.push(if w.feature_totals {
+                vec![DVec3::ZERO; w.shape.feature_count()]
+            } else {
+                Vec::new()
+            });
+        }
         let r = self.particles.radius.iter().copied().fold(0.0, f64::max);
         self.r_max = self.r_max.max(r);
         let (gp, gw) = jkr_reach(&self.model.law, &self.model.table, self.r_max);
-        if gp != self.nb.gap_pair || gw != self.nb.gap_wall {
-            // the contact law changed (e.g. cohesion switched on): new reach, lists rebuilt
+        if gp != self.nb.gap_pair || gw != self.nb.gap_wall || added > 0 {
+            // the contact law changed (e.g. cohesion switched on) or walls were added: new reach,
+            // lists rebuilt, histories carried
             self.nb.gap_pair = gp;
             self.nb.gap_wall = gw;
             self.rebuild_neighbours();

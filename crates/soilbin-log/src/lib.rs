@@ -206,6 +206,35 @@ impl Record for MechanismStateRecord {
     ];
 }
 
+/// `/soil_resistance`: the particles' action on the arm in the mechanism plane's axes.
+#[derive(Debug, Clone, Serialize)]
+pub struct SoilResistanceRecord {
+    /// Time (s).
+    pub time_s: f64,
+    /// Carrier angle (deg).
+    pub carrier_angle_deg: f64,
+    /// Force along the mechanism's x (N).
+    pub fx_n: f64,
+    /// Force along the mechanism's y, up (N).
+    pub fy_n: f64,
+    /// Force along the carrier axis (N).
+    pub fz_n: f64,
+    /// Moment about the planet axis, counter-clockwise positive (N·m).
+    pub torque_nm: f64,
+}
+
+impl Record for SoilResistanceRecord {
+    const SCHEMA: &'static str = "soilbin.SoilResistance";
+    const FIELDS: &'static [(&'static str, &'static str)] = &[
+        ("time_s", "number"),
+        ("carrier_angle_deg", "number"),
+        ("fx_n", "number"),
+        ("fy_n", "number"),
+        ("fz_n", "number"),
+        ("torque_nm", "number"),
+    ];
+}
+
 /// A JSON record type with its schema name and field list (for the jsonschema).
 pub trait Record: Serialize {
     /// Schema name (`soilbin.Diagnostics`).

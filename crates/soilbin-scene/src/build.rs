@@ -189,8 +189,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Scene, SceneError> {
 /// Parses RON text into any schema type, with spans and field paths in errors.
 pub fn parse_as<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, SceneError> {
     let options = ron::Options::default().with_default_extension(
-        ron::extensions::Extensions::IMPLICIT_SOME
-            | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+        // implicit_some only: unwrap_variant_newtypes would read the spec's `Some(Mechanism(...))`
+        // as a struct with a field named Mechanism
+        ron::extensions::Extensions::IMPLICIT_SOME,
     );
     let spanned = |e: ron::error::SpannedError, field: String| SceneError {
         file: path.to_path_buf(),
@@ -233,6 +234,21 @@ pub struct Built {
     pub material_names: Vec<String>,
     /// Warnings (dropped degenerate triangles, …).
     pub warnings: Vec<String>,
+    /// The mechanism moving its arm through the particles, when the scene has one.
+    pub mechanism: Option<SceneMechanism>,
+}
+
+/// A scene's mechanism: the kinematic arm, its wall and the kineto-static solver.
+#[derive(Debug, Clone)]
+pub struct SceneMechanism {
+    /// The arm moved by the analytic kinematics.
+    pub arm: soilbin_cosim::KinematicArm,
+    /// Index of the arm's wall.
+    pub wall: usize,
+    /// The kineto-static solver (loads under the recorded soil wrench).
+    pub solver: soilbin_mech::KinetoStatics,
+    /// Carrier speed (r/min).
+    pub speed_rpm: f64,
 }
 
 /// 2π/60: r/min to rad/s.
@@ -255,13 +271,6 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
     }
     if !finite3(s.gravity) {
         return Err(ls.err(&[key("gravity")], "expected a finite vector (m/s²)"));
-    }
-    if s.mechanism.is_some() {
-        return Err(ls.err(
-            &[key("mechanism")],
-            "the mechanism co-simulation is not available in this build yet; remove the block \
-             (or set it to None) to run the particles alone",
-        ));
     }
 
     // Materials, by name (ids in name order).
@@ -557,6 +566,83 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
         return Err(ls.err(&[key("output"), key("mcap")], "expected a file name"));
     }
 
+    // The mechanism: its arm is one more wall, driven by the kinematics.
+    let mut mechanism = None;
+    if let Some(def) = &s.mechanism {
+        let here = [key("mechanism")];
+        if def.coupling != CouplingDef::Kinematic {
+            return Err(ls.err(
+                &[key("mechanism"), key("coupling")],
+                "TwoWay coupling needs the rapier multibody model, which is not in this build yet; \
+                 use `coupling: Kinematic` (the arm follows the kinematics, the soil's load is \
+                 recorded and fed to the kineto-static solver)",
+            ));
+        }
+        let lm = crate::mechanism::LoadedMechanism {
+            path: ls.path.clone(),
+            text: ls.text.clone(),
+            def: def.clone(),
+            prefix: here.to_vec(),
+        };
+        let model = crate::mechanism::mechanism_model(&lm)?;
+        let arm_mat = match &def.arm_material {
+            Some(name) => material(vec![key("mechanism"), key("arm_material")], name)?,
+            None => match s.geometries.first() {
+                Some(g) => material(
+                    vec![key("geometries"), Seg::Index(0), key("material")],
+                    &g.material,
+                )?,
+                None => {
+                    return Err(ls.err(
+                        &here,
+                        "expected arm_material: the arm needs a material for particle contact \
+                         (or a geometry whose material it takes)",
+                    ))
+                }
+            },
+        };
+        let up = {
+            let g = v3(s.gravity);
+            if g.length() > 0.0 {
+                -g.normalize()
+            } else {
+                DVec3::Z
+            }
+        };
+        let frame = soilbin_cosim::MechanismFrame::new(v3(def.center), v3(def.axis), up)
+            .map_err(|e| ls.err(&[key("mechanism"), key("axis")], e))?;
+        let arm = soilbin_cosim::KinematicArm {
+            train: model.solver.train().clone(),
+            frame,
+            omega: def.speed_rpm * RPM,
+            start_angle: model.start_angle,
+            start_time: 0.0,
+        };
+        let (mesh, _) = soilbin_dem::TriangleMesh::from_triangles(&model.arm_mesh)
+            .map_err(|e| ls.err(&[key("mechanism"), key("arm")], e.to_string()))?;
+        let st = arm.state(0.0);
+        let wall = Wall {
+            velocity: st.velocity,
+            angular_velocity: st.angular_velocity,
+            motion: Motion::Driven,
+            ..Wall::fixed("arm", mesh, arm_mat).with_pose(st.pose)
+        };
+        if names.iter().any(|n| n == "arm") {
+            return Err(ls.err(
+                &here,
+                "a geometry is already named \"arm\", the mechanism's arm",
+            ));
+        }
+        names.push("arm".into());
+        mechanism = Some(SceneMechanism {
+            arm,
+            wall: names.len() - 1,
+            solver: model.solver,
+            speed_rpm: def.speed_rpm,
+        });
+        b = b.wall(wall);
+    }
+
     let sim = b.build().map_err(|e| engine_error(ls, &mats, e))?;
     let total = sim.particles().len() as u64
         + s.factories
@@ -581,6 +667,7 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
         geometry_names: names,
         material_names,
         warnings,
+        mechanism,
     })
 }
 

@@ -13,7 +13,7 @@ pub mod mechanism;
 pub mod schema;
 pub mod stl;
 
-pub use build::{build, load, parse, Built, LoadedScene, RPM};
+pub use build::{build, load, parse, Built, LoadedScene, SceneMechanism, RPM};
 pub use error::{locate, SceneError, Seg};
 pub use mechanism::{load_mechanism, mechanism_model, LoadedMechanism, MechanismModel};
 pub use schema::Scene;

@@ -35,8 +35,9 @@ pub fn load_mechanism(path: &Path) -> Result<LoadedMechanism, SceneError> {
     let is_bare = strip_comments(bare).trim_start().starts_with("Mechanism");
     if is_bare {
         let options = ron::Options::default().with_default_extension(
-            ron::extensions::Extensions::IMPLICIT_SOME
-                | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+            // implicit_some only: unwrap_variant_newtypes would read the spec's `Some(Mechanism(...))`
+            // as a struct with a field named Mechanism
+            ron::extensions::Extensions::IMPLICIT_SOME,
         );
         let def: MechanismDef = options.from_str(&text).map_err(|e| SceneError {
             file: path.to_path_buf(),

@@ -434,6 +434,9 @@ pub struct MechanismDef {
     /// Coupling with the soil.
     #[serde(default)]
     pub coupling: CouplingDef,
+    /// Material of the arm's surface for particle contact (extension); default the first geometry's.
+    #[serde(default)]
+    pub arm_material: Option<String>,
 }
 
 /// The gear train.
