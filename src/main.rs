@@ -70,6 +70,23 @@ enum Command {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// Measure the angle of repose of the heap in a log's particle frame (spec soil-and-repose §2).
+    Repose {
+        /// The MCAP log.
+        log: PathBuf,
+        /// Simulated time of the frame (s); default the last frame.
+        #[arg(long)]
+        time: Option<f64>,
+        /// Plate height (m); default the lowest sphere bottom.
+        #[arg(long)]
+        plate_z: Option<f64>,
+        /// Plate radius about the heap axis (m); default unbounded.
+        #[arg(long)]
+        plate_radius: Option<f64>,
+        /// Print one JSON object (mean_deg, sd_deg, views) for scripts.
+        #[arg(long)]
+        json: bool,
+    },
     /// Summarise a log (scene, simulated span, topics and counts, final diagnostics), export a JSON
     /// topic to CSV, or the particle frames to VTK for ParaView.
     Replay {
@@ -106,6 +123,13 @@ fn main() -> ExitCode {
             quiet,
         } => run(&scene, out, threads, quiet),
         Command::Check { scene } => check(&scene),
+        Command::Repose {
+            log,
+            time,
+            plate_z,
+            plate_radius,
+            json,
+        } => repose(&log, time, plate_z, plate_radius, json),
         Command::Mechanism {
             file,
             rpm,
@@ -261,6 +285,105 @@ fn mechanism(
             );
             for f in &s.files {
                 println!("wrote {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn repose(
+    log: &Path,
+    time: Option<f64>,
+    plate_z: Option<f64>,
+    plate_radius: Option<f64>,
+    json: bool,
+) -> ExitCode {
+    use soilbin_cosim::repose::{measure, ReposeOptions, Sphere};
+    let read = match soilbin_log::read_messages(log, &["/particles"]) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Some(d) = &read.damage {
+        eprintln!("warning: {}: {d}", log.display());
+    }
+    let frame = match time {
+        None => read.messages.last(),
+        Some(t) => read
+            .messages
+            .iter()
+            .min_by(|a, b| (a.time_s - t).abs().total_cmp(&(b.time_s - t).abs())),
+    };
+    let Some(frame) = frame else {
+        eprintln!("error: {} has no /particles frame", log.display());
+        return ExitCode::from(2);
+    };
+    let pts = match soilbin_log::decode_particles(&frame.data) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let spheres: Vec<Sphere> = pts
+        .iter()
+        .map(|p| Sphere {
+            position: DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64),
+            radius: p[3] as f64,
+            speed: p[4] as f64,
+        })
+        .collect();
+    let mut o = ReposeOptions {
+        plate_z,
+        ..Default::default()
+    };
+    if let Some(r) = plate_radius {
+        // centred on the heap's top, found without a plate bound first
+        if let Ok(first) = measure(&spheres, &o) {
+            o.plate = Some((first.axis.0, first.axis.1, r));
+        }
+    }
+    match measure(&spheres, &o) {
+        Ok(m) => {
+            let view = |k: usize| {
+                m.views[k]
+                    .angle_deg
+                    .map(|a| format!("{a:.3}"))
+                    .unwrap_or_else(|| "null".into())
+            };
+            if json {
+                println!(
+                    "{{\"time_s\":{},\"mean_deg\":{:.4},\"sd_deg\":{:.4},\"views\":{{\"+x\":{},\"-x\":{},\"+y\":{},\"-y\":{}}},\"particles\":{},\"height_m\":{:.5}}}",
+                    frame.time_s, m.mean_deg, m.sd_deg, view(0), view(1), view(2), view(3), m.particles, m.height
+                );
+            } else {
+                println!(
+                    "heap at t = {:.4} s: {} particles, height {:.1} mm, axis ({:.1}, {:.1}) mm",
+                    frame.time_s,
+                    m.particles,
+                    m.height * 1e3,
+                    m.axis.0 * 1e3,
+                    m.axis.1 * 1e3
+                );
+                for v in m.views.iter().chain(&m.sectors) {
+                    match (&v.angle_deg, &v.rejected) {
+                        (Some(a), _) => {
+                            println!("  {:>9}: {a:.2}° ({} bins, R² {:.3})", v.name, v.bins, v.r2)
+                        }
+                        (None, Some(why)) => println!("  {:>9}: rejected, {why}", v.name),
+                        _ => {}
+                    }
+                }
+                println!(
+                    "angle of repose {:.2}° ± {:.2}° (mean ± SD of the four views)",
+                    m.mean_deg, m.sd_deg
+                );
             }
             ExitCode::SUCCESS
         }

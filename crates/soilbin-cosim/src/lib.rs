@@ -7,6 +7,8 @@
 
 #![warn(missing_docs)]
 
+pub mod repose;
+
 use glam::{DMat3, DQuat, DVec3};
 use soilbin_dem::{Pose, Wrench};
 use soilbin_mech::{GearTrain, TrainState};
