@@ -237,3 +237,11 @@ pub fn bed_stats(sim: &Simulation, lx: f64, ly: f64) -> (f64, f64) {
         .sum();
     (surface, vol / (lx * ly * h))
 }
+
+/// The value after `--name` on the command line, if any.
+pub fn arg(name: &str) -> Option<String> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|k| args.get(k + 1).cloned())
+}

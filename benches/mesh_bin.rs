@@ -8,17 +8,12 @@
 #[path = "bed.rs"]
 mod bed;
 
+use bed::arg;
+
 use bed::BedWalls;
 use soilbin_dem::*;
 use std::io::Write;
 use std::time::Instant;
-
-fn arg(name: &str) -> Option<String> {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|k| args.get(k + 1).cloned())
-}
 
 fn main() {
     let settle_steps: u64 = arg("--settle-steps")
