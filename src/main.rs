@@ -2,6 +2,7 @@
 //! errors to exit codes (0 done, 1 the run failed or was stopped, 2 bad input).
 
 mod checkpoint;
+mod compare_cmd;
 mod mechanism_cmd;
 
 use clap::{Parser, Subcommand};
@@ -70,6 +71,17 @@ enum Command {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// Compare bench measurements (CSV: carrier_angle_deg or time_s, torque_nm, reaction_n) with the
+    /// theory in a log's /mechanism/state: mean, variance and peak of each, and both curves on a plot.
+    Compare {
+        /// The measured CSV.
+        measured: PathBuf,
+        /// The log with /mechanism/state.
+        log: PathBuf,
+        /// The plot (png or svg); default out/compare.png.
+        #[arg(long, default_value = "out/compare.png")]
+        plot: PathBuf,
+    },
     /// Measure the angle of repose of the heap in a log's particle frame (spec soil-and-repose §2).
     Repose {
         /// The MCAP log.
@@ -123,6 +135,25 @@ fn main() -> ExitCode {
             quiet,
         } => run(&scene, out, threads, quiet),
         Command::Check { scene } => check(&scene),
+        Command::Compare {
+            measured,
+            log,
+            plot,
+        } => {
+            if let Some(dir) = plot.parent().filter(|d| !d.as_os_str().is_empty()) {
+                let _ = std::fs::create_dir_all(dir);
+            }
+            match compare_cmd::run(&measured, &log, &plot) {
+                Ok(text) => {
+                    print!("{text}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Repose {
             log,
             time,
