@@ -101,6 +101,33 @@ pub enum InstabilityCause {
     },
 }
 
+impl DemError {
+    /// An invalid-parameter error.
+    pub(crate) fn invalid(what: impl Into<String>, value: f64, reason: impl Into<String>) -> Self {
+        DemError::InvalidParameter {
+            what: what.into(),
+            value,
+            reason: reason.into(),
+        }
+    }
+
+    /// The same error with its parameter named inside `owner` (`factory 'bed': mass`).
+    pub fn within(self, owner: &str) -> Self {
+        match self {
+            DemError::InvalidParameter {
+                what,
+                value,
+                reason,
+            } => DemError::InvalidParameter {
+                what: format!("{owner}: {what}"),
+                value,
+                reason,
+            },
+            other => other,
+        }
+    }
+}
+
 impl fmt::Display for DemError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

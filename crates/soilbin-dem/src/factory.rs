@@ -141,11 +141,11 @@ impl Region {
 
     fn validate(&self) -> DemResult<()> {
         let bad = |what: &str, v: f64, reason: &str| {
-            Err(DemError::InvalidParameter {
-                what: format!("factory region {what}"),
-                value: v,
-                reason: reason.into(),
-            })
+            Err(DemError::invalid(
+                format!("factory region {what}"),
+                v,
+                reason,
+            ))
         };
         match *self {
             Region::Box { min, max } => {
@@ -222,11 +222,11 @@ impl RadiusDistribution {
 
     fn validate(&self) -> DemResult<()> {
         let bad = |what: &str, v: f64, reason: &str| {
-            Err(DemError::InvalidParameter {
-                what: format!("radius distribution {what}"),
-                value: v,
-                reason: reason.into(),
-            })
+            Err(DemError::invalid(
+                format!("radius distribution {what}"),
+                v,
+                reason,
+            ))
         };
         let (lo, hi) = self.range();
         if !(lo > 0.0 && hi.is_finite() && hi >= lo) {
@@ -395,26 +395,11 @@ impl Factory {
 
     /// Checks every parameter.
     pub fn validate(&self) -> DemResult<()> {
-        let named = |e: DemError| match e {
-            DemError::InvalidParameter {
-                what,
-                value,
-                reason,
-            } => DemError::InvalidParameter {
-                what: format!("factory '{}': {what}", self.name),
-                value,
-                reason,
-            },
-            other => other,
-        };
-        self.region.validate().map_err(named)?;
-        self.radius.validate().map_err(named)?;
+        let owner = format!("factory '{}'", self.name);
+        self.region.validate().map_err(|e| e.within(&owner))?;
+        self.radius.validate().map_err(|e| e.within(&owner))?;
         let bad = |what: &str, v: f64, reason: &str| {
-            Err(named(DemError::InvalidParameter {
-                what: what.into(),
-                value: v,
-                reason: reason.into(),
-            }))
+            Err(DemError::invalid(what, v, reason).within(&owner))
         };
         if let Amount::Mass(m) = self.amount {
             if !(m > 0.0 && m.is_finite()) {

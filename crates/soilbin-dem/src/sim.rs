@@ -182,18 +182,8 @@ impl SimulationBuilder {
             }
             wall_used[w.material.0 as usize] = true;
             if let Motion::Prescribed(m) = &w.motion {
-                m.validate().map_err(|e| match e {
-                    DemError::InvalidParameter {
-                        what,
-                        value,
-                        reason,
-                    } => DemError::InvalidParameter {
-                        what: format!("wall '{}': {what}", w.name),
-                        value,
-                        reason,
-                    },
-                    other => other,
-                })?;
+                m.validate()
+                    .map_err(|e| e.within(&format!("wall '{}'", w.name)))?;
             }
         }
         for f in &self.factories {
