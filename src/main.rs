@@ -70,6 +70,9 @@ enum Command {
         /// Folder for the plots (default out/<file stem>-mechanism/).
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// Time step of the rapier multibody (s).
+        #[arg(long, default_value_t = 1e-4)]
+        dt: f64,
     },
     /// Compare bench measurements (CSV: carrier_angle_deg or time_s, torque_nm, reaction_n) with the
     /// theory in a log's /mechanism/state: mean, variance and peak of each, and both curves on a plot.
@@ -167,7 +170,8 @@ fn main() -> ExitCode {
             soil_load,
             out,
             plots,
-        } => mechanism(&file, rpm, &soil_load, out, plots),
+            dt,
+        } => mechanism(&file, rpm, &soil_load, out, plots, dt),
         Command::Replay {
             log,
             topic,
@@ -252,7 +256,12 @@ fn mechanism(
     soil: &str,
     out: Option<PathBuf>,
     plots: Option<PathBuf>,
+    dt: f64,
 ) -> ExitCode {
+    if !(dt > 0.0 && dt <= 1e-2) {
+        eprintln!("error: --dt must be a time step in (0, 0.01] s, found {dt}");
+        return ExitCode::from(2);
+    }
     let lm = match soilbin_scene::load_mechanism(file) {
         Ok(m) => m,
         Err(e) => {
@@ -299,12 +308,14 @@ fn mechanism(
         scene_ron: lm.text.clone(),
         scene_path: file.display().to_string(),
     };
-    match mechanism_cmd::run(&model, rpm, &source, &log, &plots, &info) {
+    match mechanism_cmd::run(&model, rpm, dt, &source, &log, &plots, &info) {
         Ok(s) => {
             println!(
                 "mechanism {stem} at {rpm} r/min, soil load {soil}: driving torque {:.3} … {:.3} N·m \
                  (peak at {:.1}°), support reaction up to {:.1} N at {:.1}°, mesh forces up to {:.1} N \
-                 (sun–intermediate) and {:.1} N (intermediate–planet); power balance {:.1e} of the peak",
+                 (sun–intermediate) and {:.1} N (intermediate–planet); power balance {:.1e} of the peak\n\
+                 rapier multibody (dt {dt} s): drive torque against the kineto-static one, rms {:.2e} N·m \
+                 ({:.3} % of its peak {:.3} N·m); gear-law residual up to {:.1e} rad",
                 s.drive_min.0,
                 s.drive_peak.0,
                 s.drive_peak.1,
@@ -312,7 +323,11 @@ fn mechanism(
                 s.support_peak.1,
                 s.mesh_peaks.0,
                 s.mesh_peaks.1,
-                s.power_residual
+                s.power_residual,
+                s.multibody_rms,
+                100.0 * s.multibody_rms / s.kinetostatic_peak.max(1e-300),
+                s.kinetostatic_peak,
+                s.gear_residual
             );
             for f in &s.files {
                 println!("wrote {}", f.display());
@@ -700,6 +715,8 @@ impl Recorder {
                     i13: st.train.i13,
                     tip_position_m: v3(st.train.tip),
                     drive_torque_nm: loads.drive_torque,
+                    kinetostatic_drive_torque_nm: loads.drive_torque,
+                    gear_residual_rad: 0.0,
                     bearing_o_n: v3(loads.bearing_o),
                     bearing_c_n: v3(loads.bearing_c),
                     bearing_b_n: v3(loads.bearing_b),

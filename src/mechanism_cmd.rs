@@ -2,25 +2,13 @@
 //! kineto-static loads at a constant speed, with a soil load (none, the synthetic load of the paper's
 //! size, or a CSV), written to an MCAP log (`/mechanism/state`) and drawn as plots.
 
+use glam::DVec3;
 use soilbin_log::plot::{plot_series, Series};
 use soilbin_log::{LogWriter, MechanismStateRecord, RunInfo};
-use soilbin_mech::{cycle, SoilLoad};
-use std::f64::consts::{PI, TAU};
+pub use soilbin_mech::soil::SoilSource;
+use soilbin_mech::{ArmLoad, MultibodyMechanism};
+use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
-
-/// Where the soil load comes from.
-pub enum SoilSource {
-    /// No soil.
-    None,
-    /// A smooth synthetic load of the reference paper's size over 216–339°, given in the paper's axes
-    /// (its carrier turns clockwise): Fx peak −16.69 N at 291°, Fy peak −12.56 N at 251° reversing sign
-    /// near 310°, torque about the planet axis −2.774 N·m at 291° (its Fig. 9), zero at entry and exit.
-    /// This model's carrier turns counter-clockwise, so the load is mirrored in x: (−Fx, Fy, −T).
-    Synthetic,
-    /// A table: columns carrier_angle_deg, fx_n, fy_n, torque_nm (about the planet axis), linear
-    /// between rows, zero outside.
-    Table(Vec<[f64; 4]>),
-}
 
 /// Reads a soil-load CSV; errors name the file and line.
 pub fn read_soil_csv(path: &Path) -> Result<Vec<[f64; 4]>, String> {
@@ -74,49 +62,6 @@ pub fn read_soil_csv(path: &Path) -> Result<Vec<[f64; 4]>, String> {
     Ok(rows)
 }
 
-/// The soil load at carrier angle φ (deg in [0, 360)): (fx, fy, torque about the planet axis).
-pub fn soil_at(src: &SoilSource, deg: f64) -> (f64, f64, f64) {
-    match src {
-        SoilSource::None => (0.0, 0.0, 0.0),
-        SoilSource::Synthetic => {
-            let (lo, hi) = cycle::SOIL_DEG;
-            if !(lo..=hi).contains(&deg) {
-                return (0.0, 0.0, 0.0);
-            }
-            let x = (deg - lo) / (hi - lo);
-            // a sine bump sin(π x^p) peaks at x^p = 1/2: p puts the peak at the paper's angle
-            let bump = |peak_deg: f64| {
-                let xp = (peak_deg - lo) / (hi - lo);
-                let p = 0.5f64.ln() / xp.ln();
-                (PI * x.powf(p)).sin()
-            };
-            // Fy: peak at 251°, through zero at 310°, small and positive to the exit
-            let (xp, x0) = ((251.0 - lo) / (hi - lo), (310.0 - lo) / (hi - lo));
-            let q = 0.5f64.ln() / (xp / x0).ln();
-            let fy = (PI * (x / x0).powf(q)).sin() * (PI * x).sin();
-            let (fx_paper, fy_paper, t_paper) =
-                (-16.69 * bump(291.0), -12.56 * fy, -2.774 * bump(291.0));
-            // mirror x: the paper's clockwise carrier into this model's counter-clockwise one
-            (-fx_paper, fy_paper, -t_paper)
-        }
-        SoilSource::Table(rows) => {
-            if deg < rows[0][0] || deg > rows[rows.len() - 1][0] {
-                return (0.0, 0.0, 0.0);
-            }
-            let k = rows
-                .partition_point(|r| r[0] <= deg)
-                .clamp(1, rows.len() - 1);
-            let (a, b) = (rows[k - 1], rows[k]);
-            let s = (deg - a[0]) / (b[0] - a[0]);
-            (
-                a[1] + s * (b[1] - a[1]),
-                a[2] + s * (b[2] - a[2]),
-                a[3] + s * (b[3] - a[3]),
-            )
-        }
-    }
-}
-
 /// One plot to draw.
 struct PlotJob {
     file: String,
@@ -138,16 +83,25 @@ pub struct Summary {
     pub support_peak: (f64, f64),
     /// Largest mesh forces 1–2, 2–3 (N).
     pub mesh_peaks: (f64, f64),
+    /// Largest kineto-static driving torque magnitude (N·m).
+    pub kinetostatic_peak: f64,
+    /// RMS of rapier's drive torque − the kineto-static one over the revolution (N·m).
+    pub multibody_rms: f64,
+    /// Largest gear-law residual |q − g(q_c)| of the multibody (rad).
+    pub gear_residual: f64,
     /// Largest power-balance residual relative to the peak drive power.
     pub power_residual: f64,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
 
-/// Runs the mechanism over one revolution at `rpm`, logging to `log` and drawing plots into `plots`.
+/// Runs the mechanism over one revolution at `rpm` from φ = 0: the rapier multibody (step `dt`,
+/// the file's drive) with the soil load on the arm, and at every sample the kineto-static loads at
+/// the multibody's carrier angle and speed; logged to `log`, plots drawn into `plots`.
 pub fn run(
     model: &soilbin_scene::MechanismModel,
     rpm: f64,
+    dt: f64,
     soil: &SoilSource,
     log: &Path,
     plots: &Path,
@@ -155,7 +109,11 @@ pub fn run(
 ) -> Result<Summary, String> {
     let k = &model.solver;
     let omega = rpm * TAU / 60.0;
-    let steps = 720;
+    let mut opts = model.multibody_options(dt, rpm);
+    opts.start_angle = 0.0;
+    let mut mb = MultibodyMechanism::new(k.clone(), opts).map_err(|e| e.to_string())?;
+    let steps = (TAU / omega.abs() / dt).ceil() as usize;
+    let every = (steps / 720).max(1);
     let mut w = LogWriter::create(log, info).map_err(|e| e.to_string())?;
     let mut s = Summary {
         drive_peak: (f64::NEG_INFINITY, 0.0),
@@ -163,7 +121,8 @@ pub fn run(
         ..Default::default()
     };
     let mut tip = Vec::new();
-    let (mut td, mut sup_x, mut sup_y, mut ro, mut rb, mut rc, mut m12, mut m23) = (
+    let (mut td, mut td_ks, mut sup_x, mut sup_y, mut ro, mut rb, mut rc, mut m12, mut m23) = (
+        vec![],
         vec![],
         vec![],
         vec![],
@@ -176,49 +135,68 @@ pub fn run(
     let (mut i13, mut rel) = (vec![], vec![]);
     let mut pmax: f64 = 0.0;
     let mut res: f64 = 0.0;
+    let (mut sq, mut n_sq) = (0.0, 0usize);
     let v3 = |a: [f64; 2]| [a[0], a[1], 0.0];
     let norm = |a: [f64; 2]| a[0].hypot(a[1]);
+    let mut prev = mb.state();
     for i in 0..=steps {
-        let phi = TAU * i as f64 / steps as f64;
+        // the step's impulse belongs to the pose at its start (velocities live at half steps)
+        let phi = prev.carrier;
+        let load = soil.load(phi);
+        mb.set_arm_load(ArmLoad {
+            force: DVec3::new(load.force[0], load.force[1], 0.0),
+            torque_about_b: DVec3::new(0.0, 0.0, load.torque_about_b),
+        });
+        let now = mb.step();
+        let l = k.solve(phi, prev.carrier_speed, load);
+        sq += (now.drive_torque - l.drive_torque).powi(2);
+        n_sq += 1;
+        s.gear_residual = s
+            .gear_residual
+            .max(now.gear_residual.0.max(now.gear_residual.1));
+        let here = prev;
+        prev = now;
+        if i % every != 0 {
+            continue;
+        }
         let deg = phi.to_degrees();
         let st = k.train().state(phi);
-        let (fx, fy, tq) = soil_at(soil, deg.rem_euclid(360.0));
-        let load = SoilLoad {
-            force: [fx, fy],
-            torque_about_b: tq,
-        };
-        let l = k.solve(phi, omega, load);
-        let t = phi / omega.abs();
+        let t = here.time;
+        let torque = now.drive_torque;
         w.record(
             "/mechanism/state",
             t,
             &MechanismStateRecord {
                 time_s: t,
                 carrier_angle_deg: deg,
-                carrier_speed_rpm: rpm,
-                arm_angle_deg: st.arm.to_degrees(),
-                planet_rel_angle_deg: st.planet_rel.to_degrees(),
-                intermediate_rel_angle_deg: st.intermediate_rel.to_degrees(),
+                carrier_speed_rpm: here.carrier_speed * 60.0 / TAU,
+                arm_angle_deg: here.arm_angle.to_degrees(),
+                planet_rel_angle_deg: here.planet_rel.to_degrees(),
+                intermediate_rel_angle_deg: here.intermediate_rel.to_degrees(),
                 i13: st.i13,
-                tip_position_m: v3(st.tip),
-                drive_torque_nm: l.drive_torque,
+                tip_position_m: here.tip.to_array(),
+                drive_torque_nm: torque,
+                kinetostatic_drive_torque_nm: l.drive_torque,
+                gear_residual_rad: here.gear_residual.0.max(here.gear_residual.1),
                 bearing_o_n: v3(l.bearing_o),
                 bearing_c_n: v3(l.bearing_c),
                 bearing_b_n: v3(l.bearing_b),
                 mesh_12_n: l.mesh_12.0,
                 mesh_23_n: l.mesh_23.0,
                 support_n: v3(l.support_force),
-                soil_force_n: [fx, fy, 0.0],
-                soil_torque_nm: tq,
+                soil_force_n: [load.force[0], load.force[1], 0.0],
+                soil_torque_nm: load.torque_about_b,
             },
         )
         .map_err(|e| e.to_string())?;
-        if l.drive_torque > s.drive_peak.0 {
-            s.drive_peak = (l.drive_torque, deg);
+        let deg = deg.rem_euclid(360.0);
+        if torque > s.drive_peak.0 {
+            s.drive_peak = (torque, deg);
         }
-        if l.drive_torque < s.drive_min.0 {
-            s.drive_min = (l.drive_torque, deg);
+        if torque < s.drive_min.0 {
+            s.drive_min = (torque, deg);
         }
+        s.kinetostatic_peak = s.kinetostatic_peak.max(l.drive_torque.abs());
         let sup = norm(l.support_force);
         if sup > s.support_peak.0 {
             s.support_peak = (sup, deg);
@@ -227,8 +205,9 @@ pub fn run(
         s.mesh_peaks.1 = s.mesh_peaks.1.max(l.mesh_23.0);
         pmax = pmax.max(l.drive_power.abs());
         res = res.max(l.power_residual.abs());
-        tip.push((st.tip[0] * 1e3, st.tip[1] * 1e3));
-        td.push((deg, l.drive_torque));
+        tip.push((here.tip.x * 1e3, here.tip.y * 1e3));
+        td.push((deg, torque));
+        td_ks.push((deg, l.drive_torque));
         sup_x.push((deg, l.support_force[0]));
         sup_y.push((deg, l.support_force[1]));
         ro.push((deg, norm(l.bearing_o)));
@@ -237,8 +216,9 @@ pub fn run(
         m12.push((deg, l.mesh_12.0));
         m23.push((deg, l.mesh_23.0));
         i13.push((deg, st.i13));
-        rel.push((deg, st.planet_rel.to_degrees() / 100.0));
+        rel.push((deg, here.planet_rel.to_degrees() / 100.0));
     }
+    s.multibody_rms = (sq / n_sq.max(1) as f64).sqrt();
     s.power_residual = res / pmax.max(1e-300);
     w.finish().map_err(|e| e.to_string())?;
     s.files.push(log.to_path_buf());
@@ -312,7 +292,10 @@ pub fn run(
         ),
         job(
             "drive_torque.png",
-            vec![ser("driving torque", &td)],
+            vec![
+                ser("rapier multibody (motor impulse / dt)", &td),
+                ser("kineto-static", &td_ks),
+            ],
             ("carrier angle (deg)", "torque (N·m)"),
             title("Driving torque"),
             false,

@@ -522,8 +522,8 @@ fn sigterm_finishes_the_log() {
     assert!(s.topics.iter().any(|t| t.0 == "/checkpoint" && t.2 >= 1));
 }
 
-/// `soilbin mechanism` runs the shipped mechanism over a revolution: a log with /mechanism/state and
-/// the six plots; bad parameters and a bad soil-load CSV are answered with the field or line.
+/// `soilbin mechanism` runs the shipped mechanism over a revolution (rapier multibody and the
+/// kineto-static solver beside it): a log with /mechanism/state and the six plots; bad parameters and a bad soil-load CSV are answered with the field or line.
 #[test]
 fn mechanism_command() {
     let dir = temp_dir("mechanism");
@@ -554,11 +554,19 @@ fn mechanism_command() {
         text.contains("driving torque") && text.contains("power balance"),
         "{text}"
     );
+    // the rapier multibody's drive torque against the kineto-static one, as printed
+    let pct: f64 = text
+        .split(" % of its peak")
+        .next()
+        .and_then(|a| a.rsplit('(').next())
+        .and_then(|x| x.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no multibody comparison in {text}"));
+    assert!(pct < 1.0, "rapier vs kineto-static: {pct} % of the peak");
     let s = soilbin_log::read_summary(&log).unwrap();
     assert!(
         s.topics
             .iter()
-            .any(|t| t.0 == "/mechanism/state" && t.2 == 721),
+            .any(|t| t.0 == "/mechanism/state" && (700..=760).contains(&t.2)),
         "{:?}",
         s.topics
     );

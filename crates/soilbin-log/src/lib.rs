@@ -163,8 +163,12 @@ pub struct MechanismStateRecord {
     pub i13: f64,
     /// Claw tip [x, y, 0] (m).
     pub tip_position_m: [f64; 3],
-    /// Driving torque on the carrier (N·m).
+    /// Driving torque on the carrier (N·m): the multibody's drive where it runs.
     pub drive_torque_nm: f64,
+    /// The kineto-static driving torque at the same carrier angle and speed (N·m).
+    pub kinetostatic_drive_torque_nm: f64,
+    /// The multibody's gear-law residual |q − g(q_c)| (rad; 0 for a kinematic mechanism).
+    pub gear_residual_rad: f64,
     /// Carrier bearing at O (N).
     pub bearing_o_n: [f64; 3],
     /// Intermediate pin at C (N).
@@ -195,6 +199,8 @@ impl Record for MechanismStateRecord {
         ("i13", "number"),
         ("tip_position_m", "vec3"),
         ("drive_torque_nm", "number"),
+        ("kinetostatic_drive_torque_nm", "number"),
+        ("gear_residual_rad", "number"),
         ("bearing_o_n", "vec3"),
         ("bearing_c_n", "vec3"),
         ("bearing_b_n", "vec3"),

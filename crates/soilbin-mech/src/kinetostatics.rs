@@ -240,6 +240,28 @@ impl KinetoStatics {
         }
     }
 
+    /// The cam/spring torque pair T_c at φ (N·m): +T_c on the arm, −T_c on the carrier, from
+    /// T_c (ω3 − ω) = −dV/dt with V the push-rod spring's energy; zero while the follower drops.
+    pub fn cam_torque(&self, phi: f64) -> f64 {
+        self.cam_torque_with(phi, self.train.state(phi).i13)
+    }
+
+    fn cam_torque_with(&self, phi: f64, i13: f64) -> f64 {
+        let m = &self.mass;
+        let (sc, ds, touching) = self.cam(phi);
+        let spring = m.spring_rate * (m.spring_preload + sc);
+        if touching && i13.abs() > 1e-12 {
+            spring * ds / i13
+        } else {
+            0.0
+        }
+    }
+
+    /// The mass model.
+    pub fn mass(&self) -> &MassModel {
+        &self.mass
+    }
+
     /// Solves every body at carrier angle φ (rad), carrier speed ω (rad/s, constant), with the soil
     /// load `soil`.
     pub fn solve(&self, phi: f64, omega: f64, soil: SoilLoad) -> Loads {
@@ -274,14 +296,7 @@ impl KinetoStatics {
         let gh = rot(m.carrier_com, psi_b);
         let vgh = mul(w, perp(gh));
         let agh = mul(-w2, gh);
-        // cam / spring
-        let (sc, ds, touching) = self.cam(phi);
-        let spring = m.spring_rate * (m.spring_preload + sc);
-        let tc = if touching && s.i13.abs() > 1e-12 {
-            spring * ds / s.i13
-        } else {
-            0.0
-        };
+        let tc = self.cam_torque_with(phi, s.i13);
         // pitch points and lines of action
         let u_co = unit(neg(c));
         let u_cb = unit(sub(b, c));

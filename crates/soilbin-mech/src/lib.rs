@@ -14,11 +14,14 @@
 pub mod arm;
 pub mod error;
 pub mod kinetostatics;
+pub mod multibody;
 pub mod pitch;
+pub mod soil;
 pub mod train;
 
 pub use arm::{mass_properties, MassProperties, ParametricArm};
 pub use error::{MechError, MechResult};
 pub use kinetostatics::{KinetoStatics, Loads, MassModel, SoilLoad};
+pub use multibody::{ArmLoad, Drive, MultibodyMechanism, MultibodyOptions, MultibodyState};
 pub use pitch::{closure_center_distance, closure_residual, PitchCurve};
 pub use train::{cycle, GearTrain, TrainParams, TrainState};

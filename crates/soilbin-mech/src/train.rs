@@ -231,6 +231,11 @@ impl GearTrain {
         self.hermite(&self.alpha2, phi, |x| self.i12(x))
     }
 
+    /// The planet's (arm's) rotation relative to the carrier, −∫₀^φ i13 (rad), unwrapped over turns.
+    pub fn planet_rel(&self, phi: f64) -> f64 {
+        -self.hermite(&self.f13, phi, |x| self.ratios(x).2)
+    }
+
     /// The intermediate's pitch radius R2 and dR2/dt at its own body parameter t.
     pub fn intermediate_radius(&self, t: f64) -> (f64, f64) {
         // solve ∠CO − α2(φ′) ≡ t (mod 2π) for φ′ ∈ [0, 2π)

@@ -4,8 +4,10 @@
 
 use crate::build::parse;
 use crate::error::{key, SceneError, Seg};
-use crate::schema::{ArmShapeDef, GearsDef, MechanismDef};
-use soilbin_mech::{GearTrain, KinetoStatics, MassModel, PitchCurve, TrainParams};
+use crate::schema::{ArmShapeDef, CouplingDef, DriveDef, GearsDef, MechanismDef};
+use soilbin_mech::{
+    GearTrain, KinetoStatics, MassModel, MultibodyOptions, PitchCurve, TrainParams,
+};
 use std::path::{Path, PathBuf};
 
 /// A mechanism read from a file.
@@ -94,6 +96,26 @@ pub struct MechanismModel {
     pub start_angle: f64,
     /// The arm's surface in the arm frame (origin B, x towards the tip), m.
     pub arm_mesh: Vec<[glam::DVec3; 3]>,
+    /// The carrier drive for the multibody model: torque/speed slope (N·m·s/rad) and torque limit
+    /// (N·m). `Kinematic` is a velocity motor of slope [`KINEMATIC_DRIVE_DAMPING`], unlimited.
+    pub drive: (f64, f64),
+    /// Whether soil forces act back on the mechanism (`coupling: TwoWay`).
+    pub two_way: bool,
+}
+
+/// The torque/speed slope (N·m·s/rad) that stands for an exact constant-speed (`Kinematic`) drive in
+/// the multibody model: the carrier's speed error is |T_d| / 1e8, below 1e-7 rad/s for 10 N·m.
+pub const KINEMATIC_DRIVE_DAMPING: f64 = 1.0e8;
+
+impl MechanismModel {
+    /// Options for the multibody model with step `dt` (s) at `rpm` (r/min) from the start angle,
+    /// with this file's drive.
+    pub fn multibody_options(&self, dt: f64, rpm: f64) -> MultibodyOptions {
+        let mut o = MultibodyOptions::new(dt, self.start_angle, rpm * std::f64::consts::TAU / 60.0);
+        o.drive.damping = self.drive.0;
+        o.drive.max_torque = self.drive.1;
+        o
+    }
 }
 
 /// Builds the train and the solver; errors point at the field.
@@ -186,11 +208,34 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
     let alpha = pressure_angle_deg.unwrap_or(20.0).to_radians();
     let solver = KinetoStatics::new(train, mass, alpha)
         .map_err(|e| at(&["gears", "pressure_angle_deg"], e.to_string()))?;
+    let drive = match d.drive {
+        DriveDef::Kinematic => (KINEMATIC_DRIVE_DAMPING, f64::MAX),
+        DriveDef::Velocity {
+            damping,
+            max_torque,
+        } => {
+            if !(damping > 0.0 && damping.is_finite()) {
+                return Err(at(
+                    &["drive", "damping"],
+                    format!("expected a positive torque/speed slope (N·m·s/rad), found {damping}"),
+                ));
+            }
+            if max_torque.is_nan() || max_torque <= 0.0 {
+                return Err(at(
+                    &["drive", "max_torque"],
+                    format!("expected a positive torque limit (N·m), found {max_torque}"),
+                ));
+            }
+            (damping, max_torque)
+        }
+    };
     Ok(MechanismModel {
         params,
         solver,
         speed_rpm: d.speed_rpm,
         start_angle: d.start_angle_deg.to_radians(),
         arm_mesh,
+        drive,
+        two_way: matches!(d.coupling, CouplingDef::TwoWay),
     })
 }
