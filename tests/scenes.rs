@@ -694,3 +694,42 @@ Materials(
         "{err}"
     );
 }
+
+/// The mechanism's masses can be overridden field by field; a bad value names `masses.<field>` with
+/// its line, and a planet share that does not fit inside m3 is refused.
+#[test]
+fn mechanism_masses_override() {
+    let dir = temp_dir("masses");
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/mechanism-reference.ron"),
+    )
+    .unwrap();
+    let model = |text: &str| {
+        let p = dir.join("m.ron");
+        std::fs::write(&p, text).unwrap();
+        let lm = soilbin_scene::load_mechanism(&p).map_err(|e| e.to_string())?;
+        soilbin_scene::mechanism_model(&lm).map_err(|e| e.to_string())
+    };
+    let m = model(&base).unwrap();
+    assert_eq!(*m.solver.mass(), soilbin_mech::MassModel::default());
+    assert_eq!(m.planet_mass, 0.41);
+    let heavier = base.replace("arm_mass: 0.81,", "arm_mass: 1.2,");
+    let m = model(&heavier).unwrap();
+    assert_eq!(m.solver.mass().arm_mass, 1.2);
+    assert_eq!(m.solver.mass().arm_inertia, 8.6e-3);
+    let bad = base.replace("spring_rate: 2000.0,", "spring_rate: -5.0,");
+    let msg = model(&bad).unwrap_err();
+    assert!(
+        msg.contains("masses.spring_rate") && msg.contains("-5"),
+        "{msg}"
+    );
+    let line = base
+        .lines()
+        .position(|l| l.contains("spring_rate"))
+        .unwrap()
+        + 1;
+    assert!(msg.contains(&format!(":{line}:")), "line {line}: {msg}");
+    let bad = base.replace("planet_mass: 0.41,", "planet_mass: 0.9,");
+    let msg = model(&bad).unwrap_err();
+    assert!(msg.contains("masses.planet_mass"), "{msg}");
+}

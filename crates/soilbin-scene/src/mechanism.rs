@@ -101,6 +101,8 @@ pub struct MechanismModel {
     pub drive: (f64, f64),
     /// Whether soil forces act back on the mechanism (`coupling: TwoWay`).
     pub two_way: bool,
+    /// The planet gear's share of body 3 for the multibody (kg).
+    pub planet_mass: f64,
 }
 
 /// The torque/speed slope (N·m·s/rad) that stands for an exact constant-speed (`Kinematic`) drive in
@@ -114,6 +116,7 @@ impl MechanismModel {
         let mut o = MultibodyOptions::new(dt, self.start_angle, rpm * std::f64::consts::TAU / 60.0);
         o.drive.damping = self.drive.0;
         o.drive.max_torque = self.drive.1;
+        o.planet_mass = self.planet_mass;
         o
     }
 }
@@ -201,10 +204,49 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
         };
         at(f, e.to_string())
     })?;
+    let dm = MassModel::default();
+    let ms = d.masses.clone().unwrap_or_default();
     let mass = MassModel {
         gear_face_width: face_width.unwrap_or(0.010),
-        ..MassModel::default()
+        arm_mass: ms.arm_mass.unwrap_or(dm.arm_mass),
+        arm_inertia: ms.arm_inertia.unwrap_or(dm.arm_inertia),
+        arm_com: ms.arm_com.map(|c| [c.0, c.1]).unwrap_or(dm.arm_com),
+        carrier_mass: ms.carrier_mass.unwrap_or(dm.carrier_mass),
+        carrier_inertia: ms.carrier_inertia.unwrap_or(dm.carrier_inertia),
+        carrier_com: ms.carrier_com.map(|c| [c.0, c.1]).unwrap_or(dm.carrier_com),
+        gear_density: ms.gear_density.unwrap_or(dm.gear_density),
+        spring_rate: ms.spring_rate.unwrap_or(dm.spring_rate),
+        spring_preload: ms.spring_preload.unwrap_or(dm.spring_preload),
+        cam_stroke: ms.cam_stroke.unwrap_or(dm.cam_stroke),
+        ..dm
     };
+    for (field, v) in [
+        ("arm_mass", mass.arm_mass),
+        ("arm_inertia", mass.arm_inertia),
+        ("carrier_mass", mass.carrier_mass),
+        ("carrier_inertia", mass.carrier_inertia),
+        ("gear_density", mass.gear_density),
+        ("spring_rate", mass.spring_rate),
+        ("spring_preload", mass.spring_preload),
+        ("cam_stroke", mass.cam_stroke),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(at(
+                &["masses", field],
+                format!("expected a finite value ≥ 0 (SI units), found {v}"),
+            ));
+        }
+    }
+    let planet_mass = ms.planet_mass.unwrap_or(0.41);
+    if !(planet_mass > 0.0 && planet_mass < mass.arm_mass) {
+        return Err(at(
+            &["masses", "planet_mass"],
+            format!(
+                "expected the planet gear's share of arm_mass, in (0, {}) kg, found {planet_mass}",
+                mass.arm_mass
+            ),
+        ));
+    }
     let alpha = pressure_angle_deg.unwrap_or(20.0).to_radians();
     let solver = KinetoStatics::new(train, mass, alpha)
         .map_err(|e| at(&["gears", "pressure_angle_deg"], e.to_string()))?;
@@ -237,5 +279,6 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
         arm_mesh,
         drive,
         two_way: matches!(d.coupling, CouplingDef::TwoWay),
+        planet_mass,
     })
 }

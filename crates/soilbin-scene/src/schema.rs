@@ -437,6 +437,48 @@ pub struct MechanismDef {
     /// Material of the arm's surface for particle contact (extension); default the first geometry's.
     #[serde(default)]
     pub arm_material: Option<String>,
+    /// Masses, inertias, spring and cam (extension); each field omitted keeps the spec's estimate.
+    #[serde(default)]
+    pub masses: Option<MassesDef>,
+}
+
+/// Mass model overrides, SI units; every field optional (default: `mechanism.md` §4 estimates).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Masses")]
+pub struct MassesDef {
+    /// Body 3 — planet gear + arm + claws + push rod — mass m3 (kg).
+    #[serde(default)]
+    pub arm_mass: Option<f64>,
+    /// Body 3's moment of inertia about its centre of mass J3 (kg·m²).
+    #[serde(default)]
+    pub arm_inertia: Option<f64>,
+    /// Body 3's centre of mass in the arm frame, x along B→P (m).
+    #[serde(default)]
+    pub arm_com: Option<(f64, f64)>,
+    /// The planet gear's share of m3, at B (kg), for the multibody model.
+    #[serde(default)]
+    pub planet_mass: Option<f64>,
+    /// Carrier (housing, cam, shafts) mass (kg).
+    #[serde(default)]
+    pub carrier_mass: Option<f64>,
+    /// Carrier inertia about its centre of mass (kg·m²).
+    #[serde(default)]
+    pub carrier_inertia: Option<f64>,
+    /// Carrier centre of mass in the carrier frame, x along OB (m).
+    #[serde(default)]
+    pub carrier_com: Option<(f64, f64)>,
+    /// Gear plate density (kg/m³); the intermediate gear is a plate of the face width.
+    #[serde(default)]
+    pub gear_density: Option<f64>,
+    /// Push-rod spring rate (N/m).
+    #[serde(default)]
+    pub spring_rate: Option<f64>,
+    /// Spring preload compression (m).
+    #[serde(default)]
+    pub spring_preload: Option<f64>,
+    /// Cam stroke (m).
+    #[serde(default)]
+    pub cam_stroke: Option<f64>,
 }
 
 /// The gear train.
