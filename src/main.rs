@@ -8,11 +8,13 @@ mod mechanism_cmd;
 use clap::{Parser, Subcommand};
 use glam::DVec3;
 use indicatif::{ProgressBar, ProgressStyle};
+use soilbin_cosim::coupling::{Coupling, TwoWayArm};
 use soilbin_dem::{DemError, Simulation};
 use soilbin_log::{
     DiagnosticsRecord, GeometryMesh, LogWriter, ParticleFrame, Placement, ProbeRecord, RunInfo,
     WrenchRecord,
 };
+use soilbin_mech::MultibodyMechanism;
 use soilbin_scene::{Built, LoadedScene, SceneError, Seg};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -617,6 +619,8 @@ struct Recorder {
     /// Wall time spent assembling and writing log messages.
     spent: std::time::Duration,
     mechanism: Option<soilbin_scene::build::SceneMechanism>,
+    /// The arm on the rapier multibody, under `coupling: TwoWay`.
+    two_way: Option<Coupling<TwoWayArm>>,
     /// (min, angle, max, angle) of fx, fy, torque about B while a mechanism runs.
     peaks: [(f64, f64, f64, f64); 3],
 }
@@ -667,7 +671,10 @@ impl Recorder {
         }
         if let Some(m) = &self.mechanism {
             let w = sim.wall_wrench(m.wall);
-            let r = m.arm.soil_resistance(&w, t);
+            let r = match &self.two_way {
+                Some(c) => c.body.soil_resistance(&w),
+                None => m.arm.soil_resistance(&w, t),
+            };
             self.log.record(
                 "/soil_resistance",
                 t,
@@ -693,9 +700,15 @@ impl Recorder {
                 }
             }
             let st = m.arm.state(t);
+            let mb = self.two_way.as_ref().map(|c| c.body.state());
+            let (phi, omega) = match &mb {
+                Some(s) => (s.carrier, s.carrier_speed),
+                None => (st.carrier, m.arm.omega),
+            };
+            let kin = m.solver.train().state(phi);
             let loads = m.solver.solve(
-                st.carrier,
-                m.arm.omega,
+                phi,
+                omega,
                 soilbin_mech::SoilLoad {
                     force: [r.force[0], r.force[1]],
                     torque_about_b: r.torque_about_b,
@@ -708,15 +721,23 @@ impl Recorder {
                 &soilbin_log::MechanismStateRecord {
                     time_s: t,
                     carrier_angle_deg: r.carrier_angle_deg,
-                    carrier_speed_rpm: m.speed_rpm,
-                    arm_angle_deg: st.train.arm.to_degrees(),
-                    planet_rel_angle_deg: st.train.planet_rel.to_degrees(),
-                    intermediate_rel_angle_deg: st.train.intermediate_rel.to_degrees(),
-                    i13: st.train.i13,
-                    tip_position_m: v3(st.train.tip),
-                    drive_torque_nm: loads.drive_torque,
+                    carrier_speed_rpm: omega / soilbin_scene::build::RPM,
+                    arm_angle_deg: mb.map(|s| s.arm_angle).unwrap_or(kin.arm).to_degrees(),
+                    planet_rel_angle_deg: mb
+                        .map(|s| s.planet_rel)
+                        .unwrap_or(kin.planet_rel)
+                        .to_degrees(),
+                    intermediate_rel_angle_deg: mb
+                        .map(|s| s.intermediate_rel)
+                        .unwrap_or(kin.intermediate_rel)
+                        .to_degrees(),
+                    i13: kin.i13,
+                    tip_position_m: mb.map(|s| s.tip.to_array()).unwrap_or(v3(kin.tip)),
+                    drive_torque_nm: mb.map(|s| s.drive_torque).unwrap_or(loads.drive_torque),
                     kinetostatic_drive_torque_nm: loads.drive_torque,
-                    gear_residual_rad: 0.0,
+                    gear_residual_rad: mb
+                        .map(|s| s.gear_residual.0.max(s.gear_residual.1))
+                        .unwrap_or(0.0),
                     bearing_o_n: v3(loads.bearing_o),
                     bearing_c_n: v3(loads.bearing_c),
                     bearing_b_n: v3(loads.bearing_b),
@@ -813,6 +834,31 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         scene_ron: ls.expanded.clone(),
         scene_path: ls.path.display().to_string(),
     };
+    let two_way = match built
+        .mechanism
+        .as_ref()
+        .and_then(|m| m.two_way.map(|tw| (m, tw)))
+    {
+        Some((m, tw)) => {
+            let coupled = MultibodyMechanism::new(m.solver.clone(), tw.options)
+                .map_err(|e| e.to_string())
+                .and_then(|multibody| {
+                    let arm = TwoWayArm {
+                        multibody,
+                        frame: m.arm.frame,
+                    };
+                    Coupling::new(arm, m.wall, tw.every)
+                });
+            match coupled {
+                Ok(c) => Some(c),
+                Err(e) => {
+                    eprintln!("error: the mechanism's multibody model: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        None => None,
+    };
     let log = match LogWriter::create(&log_path, &info) {
         Ok(l) => l,
         Err(e) => {
@@ -833,6 +879,7 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         started: Instant::now(),
         spent: std::time::Duration::ZERO,
         mechanism,
+        two_way,
         peaks: [(f64::INFINITY, 0.0, f64::NEG_INFINITY, 0.0); 3],
     };
     let meshes: Vec<GeometryMesh> = sim
@@ -898,7 +945,13 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
             break;
         }
         psteps += sim.particles().len() as f64;
-        if let Some(m) = &rec.mechanism {
+        if let Some(c) = rec.two_way.as_mut() {
+            // the particles' wrench loads the multibody, which moves the arm for the coming step
+            if let Err(e) = c.before_step(&mut sim) {
+                outcome = Err(format!("the mechanism coupling failed: {e}"));
+                break;
+            }
+        } else if let Some(m) = &rec.mechanism {
             // the arm's pose for the coming force evaluation, at t + Δt
             let st = m.arm.state(sim.time() + dt);
             if let Err(e) = sim.set_wall_state(m.wall, st.pose, st.velocity, st.angular_velocity) {

@@ -1,5 +1,6 @@
-//! Co-simulation, kinematic coupling (issue 6, reduced CI version of the paper's two scenes): a small
-//! bed settles and checkpoints; the transplanting arm then starts from it and passes through the soil.
+//! Co-simulation (issue 6, reduced CI version of the paper's two scenes): a small bed settles and
+//! checkpoints; the transplanting arm then starts from it and passes through the soil, once moved by
+//! the kinematics and once riding the rapier multibody (two-way coupling).
 //! Claims: the soil acts on the arm only inside the working window (entry near 216°, exit by 340°), and
 //! with the sign pattern of a resistance — up while the claw descends, down while it rises after the
 //! lowest point (Fy reverses near 310°), along +x (this model's axes) while the claw sweeps back.
@@ -11,44 +12,20 @@ fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_soilbin")
 }
 
-#[test]
-fn arm_through_a_settled_bed() {
-    let dir = std::env::temp_dir().join(format!("soilbin-cosim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let settle = std::fs::read_to_string(scenes.join("soil-bed-settle-small.ron"))
-        .unwrap()
-        .replace("../out/soil-bed-settle-small.mcap", "settle.mcap");
-    let arm = std::fs::read_to_string(scenes.join("transplanting-kinematic-small.ron"))
-        .unwrap()
-        .replace("../out/soil-bed-settle-small.mcap", "settle.mcap")
-        .replace("../out/transplanting-kinematic-small.mcap", "arm.mcap");
-    std::fs::write(dir.join("settle.ron"), settle).unwrap();
-    std::fs::write(dir.join("arm.ron"), arm).unwrap();
-    for scene in ["settle.ron", "arm.ron"] {
-        let out = Command::new(bin())
-            .args(["run", dir.join(scene).to_str().unwrap(), "--quiet"])
-            .output()
-            .unwrap();
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{scene}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-    let read = soilbin_log::read_messages(&dir.join("arm.mcap"), &["/soil_resistance"]).unwrap();
+fn field(m: &soilbin_log::Message, keys: &[&str]) -> Vec<f64> {
+    let v = serde_json_like::parse(&m.data);
+    keys.iter().map(|k| v.get(k)).collect()
+}
+
+/// The soil-contact window and the sign pattern of the resistance in one log.
+fn check_window(log: &Path) {
+    let read = soilbin_log::read_messages(log, &["/soil_resistance"]).unwrap();
     let rows: Vec<[f64; 4]> = read
         .messages
         .iter()
         .map(|m| {
-            let v: serde_json_like::Value = serde_json_like::parse(&m.data);
-            [
-                v.get("carrier_angle_deg"),
-                v.get("fx_n"),
-                v.get("fy_n"),
-                v.get("torque_nm"),
-            ]
+            let v = field(m, &["carrier_angle_deg", "fx_n", "fy_n", "torque_nm"]);
+            [v[0], v[1], v[2], v[3]]
         })
         .collect();
     assert!(rows.len() > 150, "{} samples", rows.len());
@@ -86,8 +63,82 @@ fn arm_through_a_settled_bed() {
         "Fy reverses after the lowest point"
     );
     assert!(mean(270.0, 300.0, 1) > 0.0, "Fx resists the backward sweep");
-    let state = soilbin_log::read_messages(&dir.join("arm.mcap"), &["/mechanism/state"]).unwrap();
+    let state = soilbin_log::read_messages(log, &["/mechanism/state"]).unwrap();
     assert_eq!(state.messages.len(), read.messages.len());
+}
+
+/// Both couplings over the same settled bed: the kinematic arm (the soil's load recorded only) and
+/// the two-way arm on the rapier multibody (the load acts on the gear train every DEM step). Both
+/// show the window and the sign pattern; under two-way coupling rapier's drive torque follows the
+/// kineto-static torque under the same recorded load (rms < 2 % of its peak — the residue is the
+/// one-step lag of the load on a signal that jumps with every particle contact), the stiff drive
+/// (1e4 N·m·s) holds the speed within 0.05 r/min and the gear law within 1e-8 rad.
+#[test]
+fn arm_through_a_settled_bed() {
+    let dir = std::env::temp_dir().join(format!("soilbin-cosim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let settle = std::fs::read_to_string(scenes.join("soil-bed-settle-small.ron"))
+        .unwrap()
+        .replace("../out/soil-bed-settle-small.mcap", "settle.mcap");
+    std::fs::write(dir.join("settle.ron"), settle).unwrap();
+    for (name, file) in [
+        ("kinematic", "transplanting-kinematic-small"),
+        ("twoway", "transplanting-twoway-small"),
+    ] {
+        let arm = std::fs::read_to_string(scenes.join(format!("{file}.ron")))
+            .unwrap()
+            .replace("../out/soil-bed-settle-small.mcap", "settle.mcap")
+            .replace(&format!("../out/{file}.mcap"), &format!("{name}.mcap"));
+        std::fs::write(dir.join(format!("{name}.ron")), arm).unwrap();
+    }
+    for scene in ["settle.ron", "kinematic.ron", "twoway.ron"] {
+        let out = Command::new(bin())
+            .args(["run", dir.join(scene).to_str().unwrap(), "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{scene}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    check_window(&dir.join("kinematic.mcap"));
+    check_window(&dir.join("twoway.mcap"));
+
+    let state =
+        soilbin_log::read_messages(&dir.join("twoway.mcap"), &["/mechanism/state"]).unwrap();
+    let rows: Vec<Vec<f64>> = state
+        .messages
+        .iter()
+        .skip(1) // the start record precedes the first multibody step: no drive torque yet
+        .map(|m| {
+            field(
+                m,
+                &[
+                    "drive_torque_nm",
+                    "kinetostatic_drive_torque_nm",
+                    "carrier_speed_rpm",
+                    "gear_residual_rad",
+                ],
+            )
+        })
+        .collect();
+    let peak = rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
+    let rms = (rows.iter().map(|r| (r[0] - r[1]).powi(2)).sum::<f64>() / rows.len() as f64).sqrt();
+    let sag = rows
+        .iter()
+        .map(|r| (r[2] - 240.0).abs())
+        .fold(0.0, f64::max);
+    let residual = rows.iter().map(|r| r[3]).fold(0.0, f64::max);
+    println!(
+        "two-way: drive torque rms(rapier − kineto-static) {rms:.3} N·m of a {peak:.2} N·m peak, speed within {sag:.4} r/min, gear residual {residual:.1e} rad"
+    );
+    assert!(peak > 5.0, "the soil must load the drive: peak {peak} N·m");
+    assert!(rms < 0.02 * peak, "rms {rms} of {peak}");
+    assert!(sag < 0.05, "{sag} r/min");
+    assert!(residual < 1e-8, "{residual}");
 }
 
 /// A tiny reader for the flat JSON objects of the log (numbers only), so this test needs no JSON crate.

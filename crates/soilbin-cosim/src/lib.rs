@@ -3,10 +3,12 @@
 //! The mechanism's plane in the world, the arm moved through the particles, and the soil's resistance
 //! on it in the mechanism's axes. This slice is the kinematic coupling: the arm follows the analytic
 //! kinematics of the gear train exactly (the carrier at constant speed) and the particles' wrench on it
-//! is recorded and fed to the kineto-static solver; the rapier two-way coupling comes next.
+//! is recorded and fed to the kineto-static solver. The two-way coupling ([`coupling`]) puts the arm
+//! on the rapier multibody instead: the particles' wrench loads it, its pose moves the arm's mesh.
 
 #![warn(missing_docs)]
 
+pub mod coupling;
 pub mod repose;
 
 use glam::{DMat3, DQuat, DVec3};
@@ -62,6 +64,17 @@ impl MechanismFrame {
     /// A world vector in mechanism axes (x, y, z = along the axis).
     pub fn to_plane(&self, v: DVec3) -> [f64; 3] {
         [v.dot(self.e_x), v.dot(self.e_up), v.dot(self.e_axis)]
+    }
+
+    /// The soil's resistance from the particles' wrench on the arm, with B at `b` (world) and the
+    /// carrier at angle `carrier` (rad).
+    pub fn soil_resistance(&self, wrench: &Wrench, b: DVec3, carrier: f64) -> SoilResistance {
+        let w = wrench.about(b);
+        SoilResistance {
+            carrier_angle_deg: carrier.to_degrees().rem_euclid(360.0),
+            force: self.to_plane(w.force),
+            torque_about_b: w.torque.dot(self.e_axis),
+        }
     }
 }
 
@@ -139,13 +152,8 @@ impl KinematicArm {
     /// The soil's resistance from the particles' wrench on the arm wall at time t.
     pub fn soil_resistance(&self, wrench: &Wrench, t: f64) -> SoilResistance {
         let st = self.state(t);
-        let b = st.pose.translation;
-        let w = wrench.about(b);
-        SoilResistance {
-            carrier_angle_deg: st.carrier.to_degrees().rem_euclid(360.0),
-            force: self.frame.to_plane(w.force),
-            torque_about_b: w.torque.dot(self.frame.e_axis),
-        }
+        self.frame
+            .soil_resistance(wrench, st.pose.translation, st.carrier)
     }
 }
 

@@ -243,7 +243,7 @@ impl KinetoStatics {
     /// The cam/spring torque pair T_c at φ (N·m): +T_c on the arm, −T_c on the carrier, from
     /// T_c (ω3 − ω) = −dV/dt with V the push-rod spring's energy; zero while the follower drops.
     pub fn cam_torque(&self, phi: f64) -> f64 {
-        self.cam_torque_with(phi, self.train.state(phi).i13)
+        self.cam_torque_with(phi, self.train.i13(phi))
     }
 
     fn cam_torque_with(&self, phi: f64, i13: f64) -> f64 {

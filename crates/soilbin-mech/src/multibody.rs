@@ -405,8 +405,24 @@ impl MultibodyMechanism {
         (q, v)
     }
 
-    /// Advances one step: re-linearises the gear couplings, applies cam, soil and drive, steps rapier.
+    /// Advances one step and returns the new state.
     pub fn step(&mut self) -> MultibodyState {
+        self.advance();
+        self.state()
+    }
+
+    /// The arm body's motion after the last step, cheaply (no gear-law evaluation): B, the arm angle
+    /// Φ, the velocity of B and the angular velocity, mechanism frame.
+    pub fn arm_motion(&self) -> (DVec3, f64, DVec3, DVec3) {
+        let rb = &self.world.bodies[self.arm];
+        let pose = *rb.position();
+        let x = pose.rotation * DVec3::X;
+        let b = pose.translation;
+        (b, x.y.atan2(x.x), rb.velocity_at_point(b), rb.angvel())
+    }
+
+    /// Advances one step: re-linearises the gear couplings, applies cam, soil and drive, steps rapier.
+    pub fn advance(&mut self) {
         let dt = self.opts.dt;
         let (q, v) = self.coords();
         let qc = q[0];
@@ -472,7 +488,6 @@ impl MultibodyMechanism {
             .map(|j| j.data.motors[JointAxis::AngX as usize].impulse)
             .unwrap_or(0.0);
         self.drive_torque = -impulse / dt;
-        self.state()
     }
 
     /// The state after the last step (at t = 0: the start state, drive torque 0).

@@ -267,6 +267,11 @@ impl GearTrain {
         (i12, i23, i12 * i23, r1, r2p, dr2)
     }
 
+    /// i13(φ): the planet's speed relative to the carrier over the carrier speed (magnitude).
+    pub fn i13(&self, phi: f64) -> f64 {
+        self.ratios(phi).2
+    }
+
     /// The planet's turn relative to the carrier per carrier revolution, ∫₀^{2π} i13 (2π when closed).
     pub fn planet_turn_per_revolution(&self) -> f64 {
         self.f13[GRID]

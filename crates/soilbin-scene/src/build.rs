@@ -249,6 +249,18 @@ pub struct SceneMechanism {
     pub solver: soilbin_mech::KinetoStatics,
     /// Carrier speed (r/min).
     pub speed_rpm: f64,
+    /// The multibody model and exchange interval under `coupling: TwoWay` (None: kinematic).
+    pub two_way: Option<TwoWaySetup>,
+}
+
+/// How a two-way coupled mechanism is set up: its multibody options (time step = `every` DEM steps)
+/// and the exchange interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoWaySetup {
+    /// The multibody's options (drive, start angle, step).
+    pub options: soilbin_mech::MultibodyOptions,
+    /// DEM steps between two exchanges.
+    pub every: u32,
 }
 
 /// 2π/60: r/min to rad/s.
@@ -570,14 +582,6 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
     let mut mechanism = None;
     if let Some(def) = &s.mechanism {
         let here = [key("mechanism")];
-        if def.coupling != CouplingDef::Kinematic {
-            return Err(ls.err(
-                &[key("mechanism"), key("coupling")],
-                "TwoWay coupling needs the rapier multibody model, which is not in this build yet; \
-                 use `coupling: Kinematic` (the arm follows the kinematics, the soil's load is \
-                 recorded and fed to the kineto-static solver)",
-            ));
-        }
         let lm = crate::mechanism::LoadedMechanism {
             path: ls.path.clone(),
             text: ls.text.clone(),
@@ -634,16 +638,32 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
             ));
         }
         names.push("arm".into());
+        let every = def.exchange_every.unwrap_or(1);
+        if every == 0 {
+            return Err(ls.err(
+                &[key("mechanism"), key("exchange_every")],
+                "expected at least 1 DEM step between exchanges",
+            ));
+        }
+        let two_way = (def.coupling == CouplingDef::TwoWay).then(|| TwoWaySetup {
+            // the step is set once the DEM's is known, below
+            options: model.multibody_options(1.0, def.speed_rpm),
+            every,
+        });
         mechanism = Some(SceneMechanism {
             arm,
             wall: names.len() - 1,
             solver: model.solver,
             speed_rpm: def.speed_rpm,
+            two_way,
         });
         b = b.wall(wall);
     }
 
     let sim = b.build().map_err(|e| engine_error(ls, &mats, e))?;
+    if let Some(tw) = mechanism.as_mut().and_then(|m| m.two_way.as_mut()) {
+        tw.options.dt = sim.dt() * tw.every as f64;
+    }
     let total = sim.particles().len() as u64
         + s.factories
             .iter()

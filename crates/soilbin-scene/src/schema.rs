@@ -440,6 +440,10 @@ pub struct MechanismDef {
     /// Masses, inertias, spring and cam (extension); each field omitted keeps the spec's estimate.
     #[serde(default)]
     pub masses: Option<MassesDef>,
+    /// DEM steps between two exchanges with the multibody under `coupling: TwoWay` (extension;
+    /// default 1, every step); the multibody then steps that many DEM steps at once.
+    #[serde(default)]
+    pub exchange_every: Option<u32>,
 }
 
 /// Mass model overrides, SI units; every field optional (default: `mechanism.md` §4 estimates).
