@@ -1,6 +1,7 @@
 //! The `soilbin` command line: parse arguments, load a scene, drive a run with a progress bar, map
 //! errors to exit codes (0 done, 1 the run failed or was stopped, 2 bad input).
 
+mod calibrate_cmd;
 mod checkpoint;
 mod compare_cmd;
 mod mechanism_cmd;
@@ -87,6 +88,15 @@ enum Command {
         #[arg(long, default_value = "out/compare.png")]
         plot: PathBuf,
     },
+    /// Calibrate the soil's surface energy against the lab's angle of repose: funnel trials at each
+    /// level and seed in parallel, fit, bracket, inversion, verification (spec soil-and-repose §3).
+    Calibrate {
+        /// The campaign file (e.g. calibration/sweet-potato-soil.ron).
+        campaign: PathBuf,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Measure the angle of repose of the heap in a log's particle frame (spec soil-and-repose §2).
     Repose {
         /// The MCAP log.
@@ -159,6 +169,7 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Command::Calibrate { campaign, quiet } => calibrate(&campaign, quiet),
         Command::Repose {
             log,
             time,
@@ -334,6 +345,34 @@ fn mechanism(
             for f in &s.files {
                 println!("wrote {}", f.display());
             }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn calibrate(campaign: &Path, quiet: bool) -> ExitCode {
+    let c = match soilbin_scene::campaign::load_campaign(campaign) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    match calibrate_cmd::run(&c, quiet) {
+        Ok(o) => {
+            println!("{}", calibrate_cmd::summary(&o));
+            for f in &o.files {
+                println!("wrote {}", f.display());
+            }
+            println!(
+                "{} trial scenes and logs in {}",
+                o.trials.len(),
+                c.output_dir().display()
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {
@@ -772,25 +811,7 @@ impl Recorder {
 
     fn frame_inner(&mut self, sim: &Simulation) -> Result<(), soilbin_log::LogError> {
         let t = sim.time();
-        let p = sim.particles();
-        let n = p.len();
-        let mut f = ParticleFrame {
-            positions: vec![[0.0; 3]; n],
-            radius: vec![0.0; n],
-            speed: vec![0.0; n],
-            material: vec![0.0; n],
-        };
-        for i in 0..n {
-            let id = p.id[i] as usize;
-            if id < n {
-                let x = p.position[i];
-                f.positions[id] = [x.x as f32, x.y as f32, x.z as f32];
-                f.radius[id] = p.radius[i] as f32;
-                f.speed[id] = p.velocity[i].length() as f32;
-                f.material[id] = p.material[i] as f32;
-            }
-        }
-        self.log.particles(t, &f)?;
+        self.log.particles(t, &particle_frame(sim))?;
         for (k, name) in self.names.iter().enumerate() {
             let pose = sim.walls()[k].pose;
             self.log.pose(
@@ -1075,7 +1096,30 @@ fn write_checkpoint(
 }
 
 /// Now, UTC, RFC 3339 (seconds), from the system clock without a date crate.
-fn utc_now() -> String {
+/// The particles of `sim` as a log frame, in stable-id order.
+pub(crate) fn particle_frame(sim: &Simulation) -> ParticleFrame {
+    let p = sim.particles();
+    let n = p.len();
+    let mut f = ParticleFrame {
+        positions: vec![[0.0; 3]; n],
+        radius: vec![0.0; n],
+        speed: vec![0.0; n],
+        material: vec![0.0; n],
+    };
+    for i in 0..n {
+        let id = p.id[i] as usize;
+        if id < n {
+            let x = p.position[i];
+            f.positions[id] = [x.x as f32, x.y as f32, x.z as f32];
+            f.radius[id] = p.radius[i] as f32;
+            f.speed[id] = p.velocity[i].length() as f32;
+            f.material[id] = p.material[i] as f32;
+        }
+    }
+    f
+}
+
+pub(crate) fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())

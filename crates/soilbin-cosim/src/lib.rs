@@ -8,6 +8,7 @@
 
 #![warn(missing_docs)]
 
+pub mod calibration;
 pub mod coupling;
 pub mod repose;
 

@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 
 pub mod build;
+pub mod campaign;
 pub mod draw;
 pub mod error;
 pub mod mechanism;

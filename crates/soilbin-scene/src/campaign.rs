@@ -1,0 +1,590 @@
+//! Calibration campaigns (`calibration/*.ron`, spec `soil-and-repose.md` §2–3): the lab angles, the
+//! funnel trial and the surface-energy levels; and the generator that turns the campaign's trial
+//! into a complete, self-contained scene for one (surface energy, seed).
+//!
+//! The generated trial (all lengths from the campaign, z up, plate top at z = 0):
+//! - `funnel`: a cone frustum from the outlet (diameter `outlet_diameter`, `outlet_height` above the
+//!   plate) up to `top_diameter` at the wall half-angle, with a cylindrical `collar` above it that
+//!   holds the fill (the spec's funnel holds ~2,000 spheres of 2.5 mm; the collar makes room for more);
+//! - `gate`: a disc closing the outlet, which drops away at 2 m/s when the fill has settled
+//!   (`settle_time`) and stops 0.4 m lower — out of the particles' way, which is what "removed" means;
+//! - `plate`: a disc of `plate_diameter` at z = 0 (soil–wall interaction);
+//! - `tray`: a floor 0.5 m below that catches what rolls off the plate, so every particle can come to
+//!   rest for the stopping rule;
+//! - the fill: `count` spheres of the campaign's radii inserted at t = 0 without overlap in the
+//!   collar, settling into the closed funnel.
+
+use crate::build::parse_as;
+use crate::error::key;
+use crate::error::SceneError;
+use crate::schema::{
+    ContactModelDef, FactoryDef, GeometryDef, InteractionDef, MaterialDef, MaterialsFile,
+    MotionDef, Output, RadiusDef, RegionDef, Scene, ShapeDef, StepDef, Time,
+};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A calibration campaign file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Campaign")]
+pub struct CampaignDef {
+    /// Name, for the outputs.
+    pub name: String,
+    /// The lab's angles of repose (deg).
+    pub lab_angles_deg: Vec<f64>,
+    /// The funnel trial.
+    pub trial: TrialDef,
+    /// Surface-energy levels to start from (J/m²), default 0, 1.5, 3.
+    #[serde(default = "default_levels")]
+    pub surface_energy_levels: Vec<f64>,
+    /// Trials (seeds) per level, default 3; the verification runs as many fresh seeds.
+    #[serde(default = "three")]
+    pub seeds_per_level: u32,
+    /// Trials run at once; default the number of cores.
+    #[serde(default)]
+    pub jobs: Option<usize>,
+    /// Most levels the bracket search may add, default 4.
+    #[serde(default = "four")]
+    pub max_added_levels: u32,
+    /// Output folder, relative to the campaign file.
+    pub output: String,
+}
+
+fn default_levels() -> Vec<f64> {
+    vec![0.0, 1.5, 3.0]
+}
+fn three() -> u32 {
+    3
+}
+fn four() -> u32 {
+    4
+}
+
+/// The funnel trial of a campaign.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Trial")]
+pub struct TrialDef {
+    /// Material files (relative to the campaign file) holding the soil and the wall material.
+    pub includes: Vec<String>,
+    /// The particles' material; the surface energy of its self-interaction is calibrated.
+    pub soil: String,
+    /// Material of funnel, gate, plate and tray.
+    pub wall_material: String,
+    /// Particle radii.
+    pub radius: RadiusDef,
+    /// Number of particles.
+    pub count: u64,
+    /// Funnel and plate, default the spec's geometry.
+    #[serde(default)]
+    pub funnel: FunnelDef,
+    /// Time step, default `Rayleigh(fraction: 0.2)`.
+    #[serde(default = "rayleigh")]
+    pub step: StepDef,
+    /// Time the fill settles in the closed funnel before the gate opens (s), default 0.3.
+    #[serde(default = "settle")]
+    pub settle_time: f64,
+    /// Longest a trial may run (s), default 8: a trial still moving then is reported as such.
+    #[serde(default = "max_time")]
+    pub max_time: f64,
+    /// The stopping rule, default the spec's.
+    #[serde(default)]
+    pub stop: StopDef,
+    /// Contact-law options.
+    #[serde(default)]
+    pub contact_model: ContactModelDef,
+    /// Particle frames in each trial's log every this many seconds, default 0.25 (the final one is
+    /// always written).
+    #[serde(default = "quarter")]
+    pub frame_every: f64,
+    /// Measurement settings, default the spec's.
+    #[serde(default)]
+    pub measure: MeasureDef,
+}
+
+/// Angle measurement settings (spec §2; the defaults are the spec's).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Measure")]
+pub struct MeasureDef {
+    /// Radial bin width in mean particle diameters, default 1.5.
+    pub bin_diameters: f64,
+    /// Fewest bins a profile may have, default 5.
+    pub min_bins: usize,
+    /// Azimuthal sectors, default 24.
+    pub sectors: usize,
+    /// Smallest R² of a profile's line, default 0.95.
+    #[serde(default = "r2")]
+    pub min_r2: f64,
+}
+
+fn r2() -> f64 {
+    0.95
+}
+
+impl Default for MeasureDef {
+    fn default() -> Self {
+        MeasureDef {
+            bin_diameters: 1.5,
+            min_bins: 5,
+            sectors: 24,
+            min_r2: 0.95,
+        }
+    }
+}
+
+fn rayleigh() -> StepDef {
+    StepDef::Rayleigh { fraction: 0.2 }
+}
+fn settle() -> f64 {
+    0.3
+}
+fn max_time() -> f64 {
+    8.0
+}
+fn quarter() -> f64 {
+    0.25
+}
+
+/// Funnel geometry (m, deg).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Funnel")]
+pub struct FunnelDef {
+    /// Diameter of the wide end (m), default 0.1.
+    pub top_diameter: f64,
+    /// Outlet diameter (m), default 0.02; at least 4 particle diameters.
+    pub outlet_diameter: f64,
+    /// Wall half-angle from the axis (deg), default 30.
+    pub half_angle_deg: f64,
+    /// Outlet height above the plate (m), default 0.1.
+    pub outlet_height: f64,
+    /// Cylindrical collar above the wide end holding the fill (m); default tall enough to insert the
+    /// fill at a solid fraction of 0.25 (random insertion jams near 0.3).
+    #[serde(default)]
+    pub collar_height: Option<f64>,
+    /// Plate diameter (m), default 0.2.
+    pub plate_diameter: f64,
+}
+
+impl Default for FunnelDef {
+    fn default() -> Self {
+        FunnelDef {
+            top_diameter: 0.1,
+            outlet_diameter: 0.02,
+            half_angle_deg: 30.0,
+            outlet_height: 0.1,
+            collar_height: None,
+            plate_diameter: 0.2,
+        }
+    }
+}
+
+/// When a trial is over: every particle slower than `speed` and the measured angle moving less than
+/// `angle_change_deg` over `window` seconds, checked every `check_every` seconds after the gate opens.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Stop")]
+pub struct StopDef {
+    /// m/s, default 1e-3.
+    pub speed: f64,
+    /// deg, default 0.2.
+    pub angle_change_deg: f64,
+    /// s, default 0.5.
+    pub window: f64,
+    /// s, default 0.05.
+    pub check_every: f64,
+}
+
+impl Default for StopDef {
+    fn default() -> Self {
+        StopDef {
+            speed: 1e-3,
+            angle_change_deg: 0.2,
+            window: 0.5,
+            check_every: 0.05,
+        }
+    }
+}
+
+/// A campaign read from its file, with the included materials.
+#[derive(Debug, Clone)]
+pub struct LoadedCampaign {
+    /// The file.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// Parsed.
+    pub def: CampaignDef,
+    /// Materials of the includes.
+    pub materials: BTreeMap<String, MaterialDef>,
+    /// Interactions of the includes.
+    pub interactions: Vec<InteractionDef>,
+}
+
+impl LoadedCampaign {
+    /// The output folder.
+    pub fn output_dir(&self) -> PathBuf {
+        self.path
+            .parent()
+            .unwrap_or(Path::new(""))
+            .join(&self.def.output)
+    }
+
+    /// The soil's self-interaction as included (its surface energy is the one calibrated).
+    pub fn soil_interaction(&self) -> &InteractionDef {
+        let s = &self.def.trial.soil;
+        self.interactions
+            .iter()
+            .find(|i| &i.between.0 == s && &i.between.1 == s)
+            .expect("checked at load")
+    }
+}
+
+/// Reads and checks a campaign; errors carry the file, line, column and field.
+pub fn load_campaign(path: &Path) -> Result<LoadedCampaign, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        path: String::new(),
+        message: format!("cannot read the campaign file: {e}"),
+        source_line: None,
+    })?;
+    let def: CampaignDef = parse_as(path, &text)?;
+    let at = |fields: &[crate::error::Seg], msg: String| SceneError::at(path, &text, fields, msg);
+    let k = |s: &str| key(s);
+    if def.lab_angles_deg.len() < 2
+        || def
+            .lab_angles_deg
+            .iter()
+            .any(|a| !(a.is_finite() && *a > 0.0 && *a < 90.0))
+    {
+        return Err(at(
+            &[k("lab_angles_deg")],
+            "expected at least two lab angles, each in (0°, 90°)".into(),
+        ));
+    }
+    let mut levels = def.surface_energy_levels.clone();
+    levels.sort_by(f64::total_cmp);
+    levels.dedup();
+    if levels.len() < 2 || levels.iter().any(|g| !(g.is_finite() && *g >= 0.0)) {
+        return Err(at(
+            &[k("surface_energy_levels")],
+            "expected at least two distinct surface energies ≥ 0 (J/m²)".into(),
+        ));
+    }
+    if def.seeds_per_level == 0 {
+        return Err(at(&[k("seeds_per_level")], "expected at least 1".into()));
+    }
+    if def.jobs == Some(0) {
+        return Err(at(&[k("jobs")], "expected at least 1 job".into()));
+    }
+    let t = &def.trial;
+    let tk = |s: &str| [k("trial"), k(s)];
+    if t.count == 0 {
+        return Err(at(&tk("count"), "expected at least one particle".into()));
+    }
+    let f = &t.funnel;
+    for (name, v) in [
+        ("top_diameter", f.top_diameter),
+        ("outlet_diameter", f.outlet_diameter),
+        ("outlet_height", f.outlet_height),
+        ("collar_height", f.collar_height.unwrap_or(1.0)),
+        ("plate_diameter", f.plate_diameter),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(at(
+                &[k("trial"), k("funnel"), k(name)],
+                format!("expected a positive length (m), found {v}"),
+            ));
+        }
+    }
+    if f.outlet_diameter >= f.top_diameter {
+        return Err(at(
+            &[k("trial"), k("funnel"), k("outlet_diameter")],
+            format!(
+                "expected an outlet narrower than the top ({} m), found {} m",
+                f.top_diameter, f.outlet_diameter
+            ),
+        ));
+    }
+    if !(f.half_angle_deg > 5.0 && f.half_angle_deg < 85.0) {
+        return Err(at(
+            &[k("trial"), k("funnel"), k("half_angle_deg")],
+            format!(
+                "expected a half-angle in (5°, 85°), found {}",
+                f.half_angle_deg
+            ),
+        ));
+    }
+    let r_mean = mean_radius(&t.radius);
+    if f.outlet_diameter < 8.0 * r_mean * (1.0 - 1e-9) {
+        return Err(at(
+            &[k("trial"), k("funnel"), k("outlet_diameter")],
+            format!(
+                "expected at least 4 mean particle diameters ({:.4} m) so the outlet does not arch, \
+                 found {} m",
+                8.0 * r_mean,
+                f.outlet_diameter
+            ),
+        ));
+    }
+    let m = &t.measure;
+    if !(m.bin_diameters > 0.0
+        && m.min_bins >= 3
+        && m.sectors >= 4
+        && m.min_r2 > 0.0
+        && m.min_r2 < 1.0)
+    {
+        return Err(at(
+            &tk("measure"),
+            "expected a positive bin width, at least 3 bins, 4 sectors and 0 < min_r2 < 1".into(),
+        ));
+    }
+    for (name, v) in [("settle_time", t.settle_time), ("max_time", t.max_time)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(at(
+                &tk(name),
+                format!("expected a positive time (s), found {v}"),
+            ));
+        }
+    }
+    let s = &t.stop;
+    if !(s.speed > 0.0 && s.angle_change_deg > 0.0 && s.window > 0.0 && s.check_every > 0.0) {
+        return Err(at(
+            &tk("stop"),
+            "expected positive speed, angle change, window and check interval".into(),
+        ));
+    }
+    // the materials
+    let mut materials = BTreeMap::new();
+    let mut interactions = Vec::new();
+    for (i, inc) in t.includes.iter().enumerate() {
+        let p = path.parent().unwrap_or(Path::new("")).join(inc);
+        let inc_text = std::fs::read_to_string(&p).map_err(|e| {
+            at(
+                &[k("trial"), k("includes"), crate::error::Seg::Index(i)],
+                format!("cannot read {}: {e}", p.display()),
+            )
+        })?;
+        let m: MaterialsFile = parse_as(&p, &inc_text)?;
+        materials.extend(m.materials);
+        interactions.extend(m.interactions);
+    }
+    for (name, what) in [(&t.soil, "soil"), (&t.wall_material, "wall_material")] {
+        if !materials.contains_key(name) {
+            return Err(at(
+                &tk(what),
+                format!(
+                    "expected a material of the includes ({}), found \"{name}\"",
+                    materials.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+    }
+    let has = |a: &str, b: &str| {
+        interactions.iter().any(|i| {
+            (i.between.0 == a && i.between.1 == b) || (i.between.0 == b && i.between.1 == a)
+        })
+    };
+    if !has(&t.soil, &t.soil) || !has(&t.soil, &t.wall_material) {
+        return Err(at(
+            &tk("includes"),
+            format!(
+                "expected interactions soil–soil and soil–wall (\"{}\", \"{}\") in the includes",
+                t.soil, t.wall_material
+            ),
+        ));
+    }
+    Ok(LoadedCampaign {
+        path: path.to_path_buf(),
+        text,
+        def,
+        materials,
+        interactions,
+    })
+}
+
+/// The mean radius of a distribution (m), by count for the parametric ones, by mass fraction for a
+/// table.
+pub fn mean_radius(r: &RadiusDef) -> f64 {
+    match r {
+        RadiusDef::Fixed(x) => *x,
+        RadiusDef::Uniform { min, max } => 0.5 * (min + max),
+        RadiusDef::Normal { mean, .. } => *mean,
+        RadiusDef::Table(t) => {
+            let w: f64 = t.iter().map(|c| c.1).sum();
+            t.iter().map(|c| c.0 * c.1).sum::<f64>() / w.max(1e-300)
+        }
+    }
+}
+
+/// The largest radius of a distribution (m).
+pub fn max_radius(r: &RadiusDef) -> f64 {
+    match r {
+        RadiusDef::Fixed(x) => *x,
+        RadiusDef::Uniform { max, .. } | RadiusDef::Normal { max, .. } => *max,
+        RadiusDef::Table(t) => t.iter().map(|c| c.0).fold(0.0, f64::max),
+    }
+}
+
+/// The mean of r³ of a distribution (m³).
+fn mean_cube(r: &RadiusDef) -> f64 {
+    match r {
+        RadiusDef::Fixed(x) => x.powi(3),
+        RadiusDef::Uniform { min, max } if max > min => {
+            (max.powi(4) - min.powi(4)) / (4.0 * (max - min))
+        }
+        RadiusDef::Uniform { min, .. } => min.powi(3),
+        RadiusDef::Normal { mean, std, .. } => mean.powi(3) + 3.0 * mean * std * std,
+        RadiusDef::Table(t) => {
+            // mass fractions: the number of each class ∝ fraction / r³
+            let n: f64 = t.iter().map(|c| c.1 / c.0.powi(3)).sum();
+            t.iter().map(|c| c.1).sum::<f64>() / n.max(1e-300)
+        }
+    }
+}
+
+/// The heights of the trial's parts (m): (outlet, funnel top, collar top).
+pub fn trial_heights(t: &TrialDef) -> (f64, f64, f64) {
+    let f = &t.funnel;
+    let cone = 0.5 * (f.top_diameter - f.outlet_diameter) / f.half_angle_deg.to_radians().tan();
+    let z0 = f.outlet_height;
+    let r_max = max_radius(&t.radius);
+    let collar = f.collar_height.unwrap_or_else(|| {
+        let solid = t.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * mean_cube(&t.radius);
+        let r_fill = 0.5 * f.top_diameter - 1.5 * r_max;
+        (solid / 0.25 / (std::f64::consts::PI * r_fill * r_fill) + 2.0 * r_max).max(0.05)
+    });
+    (z0, z0 + cone, z0 + cone + collar)
+}
+
+/// The scene of one trial: surface energy `gamma` (J/m²) on the soil's self-interaction, `seed`,
+/// logging to `mcap`.
+pub fn trial_scene(c: &LoadedCampaign, gamma: f64, seed: u64, mcap: &str) -> Scene {
+    let t = &c.def.trial;
+    let f = &t.funnel;
+    let (z_out, z_top, z_collar) = trial_heights(t);
+    let (r_out, r_top) = (0.5 * f.outlet_diameter, 0.5 * f.top_diameter);
+    let r_max = max_radius(&t.radius);
+    let interactions = c
+        .interactions
+        .iter()
+        .map(|i| {
+            let mut i = i.clone();
+            if i.between.0 == t.soil && i.between.1 == t.soil {
+                i.surface_energy = gamma;
+            }
+            i
+        })
+        .collect();
+    let wall = |name: &str, shape: ShapeDef, motion: MotionDef| GeometryDef {
+        name: name.into(),
+        material: t.wall_material.clone(),
+        shape,
+        motion,
+        torque_point: None,
+        per_triangle_forces: false,
+    };
+    let open_speed = 2.0;
+    let geometries = vec![
+        wall(
+            "funnel",
+            ShapeDef::Cone {
+                outlet_center: (0.0, 0.0, z_out),
+                axis: (0.0, 0.0, 1.0),
+                outlet_radius: r_out,
+                top_radius: r_top,
+                height: z_top - z_out,
+            },
+            MotionDef::Fixed,
+        ),
+        wall(
+            "collar",
+            ShapeDef::Cylinder {
+                base: (0.0, 0.0, z_top),
+                axis: (0.0, 0.0, 1.0),
+                radius: r_top,
+                height: z_collar - z_top,
+                inside: true,
+            },
+            MotionDef::Fixed,
+        ),
+        wall(
+            "gate",
+            ShapeDef::Disc {
+                center: (0.0, 0.0, z_out),
+                normal: (0.0, 0.0, 1.0),
+                radius: r_out + 4.0 * r_max,
+                inner_radius: 0.0,
+            },
+            MotionDef::Prescribed {
+                rotation_axis: None,
+                rotation_center: (0.0, 0.0, 0.0),
+                speed_rpm: 0.0,
+                translation_velocity: (0.0, 0.0, -open_speed),
+                start: t.settle_time,
+                stop: Some(t.settle_time + 0.4 / open_speed),
+            },
+        ),
+        wall(
+            "plate",
+            ShapeDef::Disc {
+                center: (0.0, 0.0, 0.0),
+                normal: (0.0, 0.0, 1.0),
+                radius: 0.5 * f.plate_diameter,
+                inner_radius: 0.0,
+            },
+            MotionDef::Fixed,
+        ),
+        wall(
+            "tray",
+            ShapeDef::Plane {
+                point: (0.0, 0.0, -0.5),
+                normal: (0.0, 0.0, 1.0),
+            },
+            MotionDef::Fixed,
+        ),
+    ];
+    let fill = FactoryDef {
+        name: "fill".into(),
+        material: t.soil.clone(),
+        region: RegionDef::Cylinder {
+            base: (0.0, 0.0, z_top + r_max),
+            axis: (0.0, 0.0, 1.0),
+            radius: r_top - 1.5 * r_max,
+            height: z_collar - z_top - 2.0 * r_max,
+        },
+        radius: t.radius.clone(),
+        count: Some(t.count),
+        mass: None,
+        start: 0.0,
+        rate: None,
+        mass_rate: None,
+        velocity: (0.0, 0.0, 0.0),
+        attempts: None,
+    };
+    Scene {
+        name: format!("{}-gamma{gamma:.4}-seed{seed}", c.def.name),
+        seed,
+        gravity: (0.0, 0.0, -9.81),
+        time: Time {
+            step: t.step,
+            end: t.max_time,
+        },
+        materials: c.materials.clone(),
+        interactions,
+        particles: vec![],
+        factories: vec![fill],
+        geometries,
+        mechanism: None,
+        start_from: None,
+        includes: vec![],
+        contact_model: t.contact_model,
+        output: Output {
+            mcap: mcap.into(),
+            frame_every: t.frame_every,
+            probe_every: Some(0.01),
+            probes: vec![],
+            checkpoint_every: None,
+        },
+    }
+}

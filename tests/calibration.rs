@@ -1,0 +1,139 @@
+//! Surface-energy calibration (issue 7), the reduced CI campaign (`calibration/ci-reduced.ron`:
+//! 900 spheres of 4–5 mm, one seed per level). Claims: the angle of repose rises with surface
+//! energy over the measured levels; the inversion is bracketed (the calibrated value lies inside the
+//! measured range, levels where the funnel arched bound it from above); every trial leaves a scene and
+//! a readable MCAP with its particle frames; the material file parses and carries the calibrated
+//! value; a campaign with an impossible funnel is refused with its line.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_soilbin")
+}
+
+fn campaign_in(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("calibration/ci-reduced.ron"))
+        .unwrap()
+        .replace(
+            "\"../scenes/materials/soil.ron\"",
+            &format!("{:?}", root.join("scenes/materials/soil.ron")),
+        )
+        .replace("\"../out/calibration/ci-reduced\"", "\"out\"");
+    let p = dir.join("campaign.ron");
+    std::fs::write(&p, edit(text)).unwrap();
+    p
+}
+
+#[test]
+fn reduced_campaign_brackets_and_inverts() {
+    let dir = std::env::temp_dir().join(format!("soilbin-calibration-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let campaign = campaign_in(&dir, |t| t);
+    let out = Command::new(bin())
+        .args(["calibrate", campaign.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    println!("{stdout}");
+    let gamma: f64 = stdout
+        .split("calibrated surface energy ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no calibrated value in {stdout}"));
+    let folder = dir.join("out");
+    let csv = std::fs::read_to_string(folder.join("trials.csv")).unwrap();
+    let mut levels: Vec<(f64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|c| c[2] == "false")
+        .map(|c| (c[0].parse().unwrap(), c[7].parse().unwrap()))
+        .collect();
+    levels.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert!(levels.len() >= 2, "{levels:?}");
+    for w in levels.windows(2) {
+        assert!(
+            w[1].1 > w[0].1,
+            "the angle must rise with surface energy: {levels:?}"
+        );
+    }
+    let (lo, hi) = (levels[0].0, levels[levels.len() - 1].0);
+    assert!(
+        gamma > lo && gamma < hi,
+        "calibrated {gamma} J/m² outside the measured {lo}–{hi}"
+    );
+    // every trial: its scene and a log holding particle frames
+    let logs: Vec<PathBuf> = std::fs::read_dir(&folder)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    assert!(logs.len() > levels.len(), "{} logs", logs.len());
+    for l in &logs {
+        assert!(l.with_extension("ron").exists(), "{}", l.display());
+        let s = soilbin_log::read_summary(l).unwrap();
+        assert!(
+            s.topics.iter().any(|t| t.0 == "/particles" && t.2 >= 2),
+            "{}",
+            l.display()
+        );
+    }
+    // the material file carries the value
+    let mat = folder.join("ci-reduced-calibrated.ron");
+    let text = std::fs::read_to_string(&mat).unwrap();
+    let m: soilbin_scene::schema::MaterialsFile =
+        soilbin_scene::build::parse_as(&mat, &text).unwrap();
+    let soil = m
+        .interactions
+        .iter()
+        .find(|i| i.between == ("soil".into(), "soil".into()))
+        .unwrap();
+    assert!(
+        (soil.surface_energy - gamma).abs() < 1e-3,
+        "{}",
+        soil.surface_energy
+    );
+    for f in ["table.md", "calibration.png"] {
+        assert!(
+            std::fs::metadata(folder.join(f))
+                .map(|m| m.len() > 500)
+                .unwrap_or(false),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn impossible_funnel_is_refused_with_its_line() {
+    let dir = std::env::temp_dir().join(format!("soilbin-calibration-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let campaign = campaign_in(&dir, |t| {
+        t.replace("outlet_diameter: 0.08", "outlet_diameter: 0.02")
+    });
+    let out = Command::new(bin())
+        .args(["calibrate", campaign.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("trial.funnel.outlet_diameter") && err.contains("4 mean particle diameters"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(&campaign).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.contains("outlet_diameter"))
+        .unwrap()
+        + 1;
+    assert!(err.contains(&format!(":{line}:")), "line {line}: {err}");
+}
