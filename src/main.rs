@@ -49,6 +49,9 @@ enum Command {
         /// No progress bar, only the final lines (for scripts).
         #[arg(long)]
         quiet: bool,
+        /// End time (s), overriding the scene's time.end (e.g. a whole carrier revolution).
+        #[arg(long)]
+        end: Option<f64>,
     },
     /// Check a scene and print what it derives (time step, particles, memory).
     Check {
@@ -148,7 +151,8 @@ fn main() -> ExitCode {
             out,
             threads,
             quiet,
-        } => run(&scene, out, threads, quiet),
+            end,
+        } => run(&scene, out, threads, quiet, end),
         Command::Check { scene } => check(&scene),
         Command::Compare {
             measured,
@@ -662,6 +666,8 @@ struct Recorder {
     two_way: Option<Coupling<TwoWayArm>>,
     /// (min, angle, max, angle) of fx, fy, torque about B while a mechanism runs.
     peaks: [(f64, f64, f64, f64); 3],
+    /// (carrier angle, fx, fy, torque about B, drive torque, kineto-static drive torque) per record.
+    curve: Vec<[f64; 6]>,
 }
 
 impl Recorder {
@@ -753,6 +759,14 @@ impl Recorder {
                     torque_about_b: r.torque_about_b,
                 },
             );
+            self.curve.push([
+                r.carrier_angle_deg,
+                r.force[0],
+                r.force[1],
+                r.torque_about_b,
+                mb.map(|s| s.drive_torque).unwrap_or(loads.drive_torque),
+                loads.drive_torque,
+            ]);
             let v3 = |a: [f64; 2]| [a[0], a[1], 0.0];
             self.log.record(
                 "/mechanism/state",
@@ -827,7 +841,13 @@ impl Recorder {
     }
 }
 
-fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) -> ExitCode {
+fn run(
+    scene: &Path,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    quiet: bool,
+    end: Option<f64>,
+) -> ExitCode {
     if let Some(n) = threads {
         if n == 0
             || rayon::ThreadPoolBuilder::new()
@@ -843,7 +863,17 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         Ok(x) => x,
         Err(c) => return c,
     };
-    let s = ls.scene.clone();
+    let mut s = ls.scene.clone();
+    if let Some(e) = end {
+        if !(e.is_finite() && e > built.sim.time()) {
+            eprintln!(
+                "error: --end must be after the start (t = {} s), found {e}",
+                built.sim.time()
+            );
+            return ExitCode::from(2);
+        }
+        s.time.end = e;
+    }
     let log_path = out.unwrap_or_else(|| ls.resolve(&s.output.mcap));
     let info = RunInfo {
         version: env!("CARGO_PKG_VERSION").into(),
@@ -902,6 +932,7 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         mechanism,
         two_way,
         peaks: [(f64::INFINITY, 0.0, f64::NEG_INFINITY, 0.0); 3],
+        curve: Vec::new(),
     };
     let meshes: Vec<GeometryMesh> = sim
         .walls()
@@ -1067,11 +1098,20 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
         size as f64 / 1e6,
         spent
     );
+    let plots = if rec.curve.len() > 1 {
+        mechanism_plots(&log_path, &rec.curve, rec.two_way.is_some())
+    } else {
+        Ok(vec![])
+    };
     match outcome {
         Ok(()) => {
             println!("done: {msg}");
             if let Some(l) = peaks_line {
                 println!("{l}");
+            }
+            match plots {
+                Ok(files) => files.iter().for_each(|f| println!("wrote {}", f.display())),
+                Err(e) => eprintln!("warning: the soil-resistance plots were not drawn: {e}"),
             }
             ExitCode::SUCCESS
         }
@@ -1081,6 +1121,62 @@ fn run(scene: &Path, out: Option<PathBuf>, threads: Option<usize>, quiet: bool) 
             ExitCode::from(1)
         }
     }
+}
+
+/// The soil-resistance curves against carrier angle next to the log (the analogue of the paper's
+/// Figure 9 a, b) and the driving torque (rapier's beside the kineto-static one under two-way
+/// coupling). Carrier angles are unwrapped onto the run's own range.
+fn mechanism_plots(log: &Path, curve: &[[f64; 6]], two_way: bool) -> Result<Vec<PathBuf>, String> {
+    use soilbin_log::plot::{plot_series, Series};
+    let stem = log
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "run".into());
+    let dir = log.parent().unwrap_or(Path::new(""));
+    // unwrap the angle so a run through 360° draws one curve
+    let mut angle = Vec::with_capacity(curve.len());
+    let mut turns = 0.0;
+    for (k, c) in curve.iter().enumerate() {
+        if k > 0 && c[0] + turns < angle[k - 1] - 180.0 {
+            turns += 360.0;
+        }
+        angle.push(c[0] + turns);
+    }
+    let series = |name: &str, k: usize| Series {
+        name: name.into(),
+        points: angle.iter().zip(curve).map(|(a, c)| (*a, c[k])).collect(),
+    };
+    let x = "carrier angle (deg)";
+    let mut files = vec![];
+    let mut draw = |file: String, s: Vec<Series>, y: &str, title: &str| -> Result<(), String> {
+        let p = dir.join(file);
+        plot_series(&s, &[], (x, y), &p, title, false)?;
+        files.push(p);
+        Ok(())
+    };
+    draw(
+        format!("{stem}-soil-force.png"),
+        vec![series("Fx (mechanism x)", 1), series("Fy (up)", 2)],
+        "force on the arm (N)",
+        "Soil resistance on the arm",
+    )?;
+    draw(
+        format!("{stem}-soil-torque.png"),
+        vec![series("torque about the planet axis", 3)],
+        "torque (N·m)",
+        "Soil torque on the arm about the planet axis",
+    )?;
+    let mut d = vec![series("kineto-static", 5)];
+    if two_way {
+        d.insert(0, series("rapier multibody drive", 4));
+    }
+    draw(
+        format!("{stem}-drive-torque.png"),
+        d,
+        "torque (N·m)",
+        "Driving torque on the carrier under the soil load",
+    )?;
+    Ok(files)
 }
 
 fn write_checkpoint(
@@ -1095,7 +1191,6 @@ fn write_checkpoint(
     log.checkpoint(sim.time(), &bytes)
 }
 
-/// Now, UTC, RFC 3339 (seconds), from the system clock without a date crate.
 /// The particles of `sim` as a log frame, in stable-id order.
 pub(crate) fn particle_frame(sim: &Simulation) -> ParticleFrame {
     let p = sim.particles();
@@ -1119,6 +1214,7 @@ pub(crate) fn particle_frame(sim: &Simulation) -> ParticleFrame {
     f
 }
 
+/// Now, UTC, RFC 3339 (seconds), from the system clock without a date crate.
 pub(crate) fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

@@ -106,6 +106,19 @@ fn arm_through_a_settled_bed() {
     }
     check_window(&dir.join("kinematic.mcap"));
     check_window(&dir.join("twoway.mcap"));
+    // the Figure 9 analogues and the driving torque, drawn next to each log
+    for name in ["kinematic", "twoway"] {
+        for plot in ["soil-force", "soil-torque", "drive-torque"] {
+            let p = dir.join(format!("{name}-{plot}.png"));
+            assert!(
+                std::fs::metadata(&p)
+                    .map(|m| m.len() > 10_000)
+                    .unwrap_or(false),
+                "{}",
+                p.display()
+            );
+        }
+    }
 
     let state =
         soilbin_log::read_messages(&dir.join("twoway.mcap"), &["/mechanism/state"]).unwrap();

@@ -11,7 +11,7 @@
 //! 6. Angle per view and per sector, mean ± SD of the views, left/right spread.
 
 use glam::DVec3;
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 
 /// One particle of a frame.
@@ -123,7 +123,7 @@ pub fn measure(spheres: &[Sphere], o: &ReposeOptions) -> Result<Repose, String> 
         let c = (p / h).floor();
         (c.x as i64, c.y as i64, c.z as i64)
     };
-    let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    let mut grid: BTreeMap<(i64, i64, i64), Vec<usize>> = BTreeMap::new();
     for (i, s) in candidates.iter().enumerate() {
         grid.entry(key(s.position)).or_default().push(i);
     }
@@ -172,7 +172,8 @@ pub fn measure(spheres: &[Sphere], o: &ReposeOptions) -> Result<Repose, String> 
     let bin = o.bin_diameters * 2.0 * r_mean;
     let fit = |name: String, pts: &mut dyn Iterator<Item = (f64, f64)>| -> Profile {
         // (radial position, top height) per particle
-        let mut bins: HashMap<i64, (usize, f64, f64)> = HashMap::new();
+        // ordered: the fit sums in the same order every time (bit-reproducible angles)
+        let mut bins: BTreeMap<i64, (usize, f64, f64)> = BTreeMap::new();
         for (r, top) in pts {
             if r < 0.0 {
                 continue;
@@ -401,6 +402,25 @@ mod tests {
         assert!((m.mean_deg - 38.0).abs() < 0.5, "{}", m.mean_deg);
         let accepted = m.sectors.iter().filter(|s| s.angle_deg.is_some()).count();
         assert!(accepted >= 18, "{accepted} of 24 sectors accepted");
+    }
+
+    /// The same particles in the same order give the same bits, call after call (the campaign's
+    /// inversion depends on it: an angle one ulp off moves the calibrated γ, and a chaotic trial then
+    /// diverges). Ties (equal heights) are resolved by the input order, which the engine keeps
+    /// deterministic.
+    #[test]
+    fn measurement_is_bit_reproducible() {
+        let heap = synthetic_heap(37.0, 0.07, 1.25e-3, 0.0, 0.0, 5);
+        let o = ReposeOptions::default();
+        let first = measure(&heap, &o).unwrap();
+        for _ in 0..8 {
+            let again = measure(&heap, &o).unwrap();
+            assert_eq!(again.mean_deg.to_bits(), first.mean_deg.to_bits());
+            assert_eq!(again.sd_deg.to_bits(), first.sd_deg.to_bits());
+            for (a, b) in again.sectors.iter().zip(&first.sectors) {
+                assert_eq!(a.angle_deg.map(f64::to_bits), b.angle_deg.map(f64::to_bits));
+            }
+        }
     }
 
     #[test]
