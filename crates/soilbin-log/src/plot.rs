@@ -187,13 +187,13 @@ where
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for s in data {
-        for &(a, b) in s {
-            x0 = x0.min(a);
-            x1 = x1.max(a);
-            y0 = y0.min(b);
-            y1 = y1.max(b);
-        }
+    // the range holds every curve and every marked point
+    let marked = opts.marks.iter().map(|m| (m.1, m.2));
+    for (a, b) in data.iter().flatten().copied().chain(marked) {
+        x0 = x0.min(a);
+        x1 = x1.max(a);
+        y0 = y0.min(b);
+        y1 = y1.max(b);
     }
     if x1 <= x0 {
         x1 = x0 + 1.0;
