@@ -460,8 +460,9 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
                 return Err(ls.err(
                     &p("motion"),
                     format!(
-                        "Mechanism(body: \"{body}\") needs the mechanism co-simulation, which is \
-                         not available in this build yet"
+                        "Mechanism(body: \"{body}\") is not supported for a geometry: the \
+                         mechanism's arm is a wall of its own, built from the scene's `mechanism` \
+                         block (two-way or kinematic); give this geometry Fixed or Prescribed motion"
                     ),
                 ))
             }

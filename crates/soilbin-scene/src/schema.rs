@@ -48,7 +48,7 @@ pub struct Scene {
     /// Walls and bodies.
     #[serde(default)]
     pub geometries: Vec<GeometryDef>,
-    /// The transplanting mechanism for co-simulation (accepted by the schema; runs need issue 6).
+    /// The transplanting mechanism: its arm moves through the particles, kinematically or two-way.
     #[serde(default)]
     pub mechanism: Option<MechanismDef>,
     /// A log to restart from (its last checkpoint), relative to the scene file's folder.
