@@ -519,6 +519,22 @@ fn opt(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "—".into())
 }
 
+/// One trial's row of the table: γ, seed, the four views, the mean.
+fn row(md: &mut String, t: &Trial, note: &str) {
+    let v = t.views();
+    let _ = writeln!(
+        md,
+        "| {:.3}{note} | {} | {} | {} | {} | {} | {:.2} |",
+        t.surface_energy,
+        t.seed,
+        opt(v[0]),
+        opt(v[1]),
+        opt(v[2]),
+        opt(v[3]),
+        t.repose.mean_deg
+    );
+}
+
 fn write_outputs(c: &LoadedCampaign, o: &mut Outcome) -> Result<(), String> {
     let dir = c.output_dir();
     let write = |name: &str, text: &str, files: &mut Vec<PathBuf>| -> Result<(), String> {
@@ -572,18 +588,7 @@ fn write_outputs(c: &LoadedCampaign, o: &mut Outcome) -> Result<(), String> {
             .iter()
             .filter(|t| !t.verification && t.surface_energy == l.surface_energy)
         {
-            let v = t.views();
-            let _ = writeln!(
-                md,
-                "| {:.3} | {} | {} | {} | {} | {} | {:.2} |",
-                t.surface_energy,
-                t.seed,
-                opt(v[0]),
-                opt(v[1]),
-                opt(v[2]),
-                opt(v[3]),
-                t.repose.mean_deg
-            );
+            row(&mut md, t, "");
         }
         let s = stats(&l.angles);
         let _ = writeln!(
@@ -600,18 +605,7 @@ fn write_outputs(c: &LoadedCampaign, o: &mut Outcome) -> Result<(), String> {
         );
     }
     for t in o.trials.iter().filter(|t| t.verification) {
-        let v = t.views();
-        let _ = writeln!(
-            md,
-            "| {:.3} (verification) | {} | {} | {} | {} | {} | {:.2} |",
-            t.surface_energy,
-            t.seed,
-            opt(v[0]),
-            opt(v[1]),
-            opt(v[2]),
-            opt(v[3]),
-            t.repose.mean_deg
-        );
+        row(&mut md, t, " (verification)");
     }
     let f = &o.fit;
     let g = o.surface_energy.0;

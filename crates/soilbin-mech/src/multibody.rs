@@ -332,7 +332,7 @@ impl MultibodyMechanism {
             .world
             .multibody_joints
             .get_mut(j_carrier)
-            .expect("joint");
+            .expect("invariant: the carrier joint was inserted above");
         let ids: Vec<usize> = mech
             .links
             .iter()
@@ -394,11 +394,13 @@ impl MultibodyMechanism {
             .world
             .multibody_joints
             .get(self.joints[0])
-            .expect("carrier joint");
+            .expect("invariant: the carrier joint lives as long as the mechanism");
         let mut q = [0.0; 3];
         let mut v = [0.0; 3];
         for k in 0..3 {
-            let link = mb.link(self.links[k]).expect("link");
+            let link = mb
+                .link(self.links[k])
+                .expect("invariant: the link ids were read from this multibody at build");
             q[k] = link.joint().coords()[3];
             v[k] = mb.joint_velocity(link)[0];
         }
@@ -443,7 +445,7 @@ impl MultibodyMechanism {
                 .world
                 .multibody_joints
                 .get_mut(self.joints[0])
-                .expect("carrier joint");
+                .expect("invariant: the carrier joint lives as long as the mechanism");
             mb.clear_dof_couplings();
             for (k, coeff, g) in [(1, ci, g_now.0), (2, cp, g_now.1)] {
                 mb.add_dof_coupling(MultibodyDofCoupling {

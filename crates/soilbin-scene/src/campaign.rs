@@ -227,15 +227,6 @@ impl LoadedCampaign {
             .unwrap_or(Path::new(""))
             .join(&self.def.output)
     }
-
-    /// The soil's self-interaction as included (its surface energy is the one calibrated).
-    pub fn soil_interaction(&self) -> &InteractionDef {
-        let s = &self.def.trial.soil;
-        self.interactions
-            .iter()
-            .find(|i| &i.between.0 == s && &i.between.1 == s)
-            .expect("checked at load")
-    }
 }
 
 /// Reads and checks a campaign; errors carry the file, line, column and field.
