@@ -11,59 +11,23 @@ type Row = (f64, f64, f64);
 /// Reads the measured CSV: a header naming `carrier_angle_deg` or `time_s`, then `torque_nm` and
 /// `reaction_n`. Errors name the file and line.
 pub fn read_measured(path: &Path) -> Result<(bool, Vec<Row>), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| format!("{}: the file is empty", path.display()))?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    let find = |n: &str| cols.iter().position(|c| *c == n);
-    let (xi, by_angle) = match (find("carrier_angle_deg"), find("time_s")) {
-        (Some(i), _) => (i, true),
-        (None, Some(i)) => (i, false),
+    let t = crate::csv_in::Table::read(path)?;
+    let (x, by_angle) = match (t.column("carrier_angle_deg"), t.column("time_s")) {
+        (Some(i), _) => ((i, "carrier_angle_deg"), true),
+        (None, Some(i)) => ((i, "time_s"), false),
         _ => {
             return Err(format!(
-                "{}:1: expected a column carrier_angle_deg or time_s, found {cols:?}",
-                path.display()
+                "{}:1: expected a column carrier_angle_deg or time_s",
+                t.file()
             ))
         }
     };
-    let ti = find("torque_nm")
-        .ok_or_else(|| format!("{}:1: expected a column torque_nm", path.display()))?;
-    let ri = find("reaction_n")
-        .ok_or_else(|| format!("{}:1: expected a column reaction_n", path.display()))?;
-    let mut rows = Vec::new();
-    for (n, line) in lines {
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let get = |i: usize, name: &str| -> Result<f64, String> {
-            let c = cells.get(i).copied().unwrap_or("");
-            c.parse().map_err(|_| {
-                format!(
-                    "{}:{}: {name} expected a number, found \"{c}\"",
-                    path.display(),
-                    n + 1
-                )
-            })
-        };
-        rows.push((
-            get(
-                xi,
-                if by_angle {
-                    "carrier_angle_deg"
-                } else {
-                    "time_s"
-                },
-            )?,
-            get(ti, "torque_nm")?,
-            get(ri, "reaction_n")?,
-        ));
-    }
-    if rows.len() < 2 {
-        return Err(format!("{}: needs at least two rows", path.display()));
-    }
+    let c = t.columns(&["torque_nm", "reaction_n"])?;
+    let rows = t
+        .numbers(&[x, (c[0], "torque_nm"), (c[1], "reaction_n")])?
+        .into_iter()
+        .map(|r| (r[0], r[1], r[2]))
+        .collect();
     Ok((by_angle, rows))
 }
 

@@ -4,6 +4,7 @@
 mod calibrate_cmd;
 mod checkpoint;
 mod compare_cmd;
+mod csv_in;
 mod mechanism_cmd;
 
 use clap::{Parser, Subcommand};

@@ -12,51 +12,19 @@ use std::path::{Path, PathBuf};
 
 /// Reads a soil-load CSV; errors name the file and line.
 pub fn read_soil_csv(path: &Path) -> Result<Vec<[f64; 4]>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| format!("{}: the file is empty", path.display()))?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let t = crate::csv_in::Table::read(path)?;
     let want = ["carrier_angle_deg", "fx_n", "fy_n", "torque_nm"];
-    let idx: Vec<usize> = want
-        .iter()
-        .map(|w| {
-            cols.iter().position(|c| c == w).ok_or_else(|| {
-                format!(
-                    "{}:1: expected a header with columns {want:?}, found {cols:?}",
-                    path.display()
-                )
-            })
-        })
-        .collect::<Result<_, _>>()?;
-    let mut rows = Vec::new();
-    for (n, line) in lines {
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let mut row = [0.0; 4];
-        for (k, &i) in idx.iter().enumerate() {
-            let cell = cells.get(i).copied().unwrap_or("");
-            row[k] = cell.parse().map_err(|_| {
-                format!(
-                    "{}:{}: column {} expected a number, found \"{cell}\"",
-                    path.display(),
-                    n + 1,
-                    want[k]
-                )
-            })?;
-        }
-        rows.push(row);
-    }
-    if rows.len() < 2 {
-        return Err(format!("{}: needs at least two rows", path.display()));
-    }
+    let idx = t.columns(&want)?;
+    let cols: Vec<(usize, &str)> = idx.iter().copied().zip(want).collect();
+    let rows: Vec<[f64; 4]> = t
+        .numbers(&cols)?
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2], r[3]])
+        .collect();
     if rows.windows(2).any(|w| w[1][0] <= w[0][0]) {
         return Err(format!(
             "{}: carrier_angle_deg must increase row by row",
-            path.display()
+            t.file()
         ));
     }
     Ok(rows)

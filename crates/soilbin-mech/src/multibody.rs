@@ -332,7 +332,7 @@ impl MultibodyMechanism {
             .world
             .multibody_joints
             .get_mut(j_carrier)
-            .expect("invariant: the carrier joint was inserted above");
+            .ok_or_else(|| err("carrier joint"))?;
         let ids: Vec<usize> = mech
             .links
             .iter()
