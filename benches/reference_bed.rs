@@ -3,7 +3,8 @@
 //! threads. Prints particle-steps per second, contacts and bytes per particle, and where the time goes;
 //! appends JSON lines to target/bench/reference_bed.jsonl for `benches/ratio.py`.
 //!
-//! `cargo bench --bench reference_bed -- [--bed 5k|45k] [--data DIR] [--settle-steps N] [--steps N]`
+//! `cargo bench --bench reference_bed -- [--bed 5k|45k] [--data DIR] [--settle-steps N] [--steps N]
+//! [--model coh|nocoh] [--rolling Standard|RelativeSpin] [--threads 1|2]`
 //! With `--data DIR`, DIR/bed5k.data and DIR/bed45k.data from `tools/make_bed.py` are read (the peers'
 //! exact lattice); otherwise soilbin draws the same lattice with its own generator.
 
@@ -23,6 +24,11 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(20_000);
     let steps_override: Option<u64> = arg("--steps").and_then(|s| s.parse().ok());
+    // optional filters, for profiling one case: `--model coh|nocoh`, `--rolling Standard|RelativeSpin`,
+    // `--threads 1|2`
+    let only_model = arg("--model");
+    let only_rolling = arg("--rolling");
+    let only_threads: Option<usize> = arg("--threads").and_then(|s| s.parse().ok());
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "machine: {} logical CPUs, load average {}",
@@ -74,7 +80,16 @@ fn main() {
             ("nocoh", 0.0, RollingModel::Standard),
             ("coh", bed::GAMMA, RollingModel::RelativeSpin),
         ] {
+            let roll = format!("{rolling:?}");
+            if only_model.as_deref().is_some_and(|m| m != model)
+                || only_rolling.as_deref().is_some_and(|r| r != roll)
+            {
+                continue;
+            }
             for threads in [1usize, 2] {
+                if only_threads.is_some_and(|t| t != threads) {
+                    continue;
+                }
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
@@ -103,7 +118,6 @@ fn main() {
                 let rate = n as f64 * steps as f64 / wall;
                 let cpp = 2.0 * sim.contact_count() as f64 / n as f64;
                 let bpp = sim.bytes_per_particle();
-                let roll = format!("{rolling:?}");
                 println!(
                     "| {name} | {n} | {model} | {roll} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
                     pct(st.pair_forces), pct(st.wall_forces), pct(st.gather_kick), pct(st.kick_drift), pct(st.rebuild)

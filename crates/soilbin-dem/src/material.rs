@@ -197,19 +197,41 @@ pub struct PairParams {
     pub surface_energy: f64,
     /// The restitution the damping was made from.
     pub restitution: f64,
+    /// Derived: c √(2E*), so that the normal dashpot is η_n = c √(S_n m*) = this × √(a m*).
+    pub normal_damping_per_root: f64,
+    /// Derived: c √(8G*), so that the tangential dashpot is η_t = c √(S_t m*) = this × √(a m*).
+    pub tangential_damping_per_root: f64,
+    /// Derived: √(πγ/E*) (m^½), the JKR root solver's constant; 0 without cohesion.
+    pub jkr_sqrt_c: f64,
+    /// Derived: 4√(πγE*) (N/m^{3/2}), the adhesive term of the JKR force; 0 without cohesion.
+    pub jkr_adhesion: f64,
+    /// Derived: γ²/E*² (m²), so that the JKR length scale is L³ = R* × this; 0 without cohesion.
+    pub jkr_l3_per_radius: f64,
 }
 
 impl PairParams {
-    /// Mixes two materials with their interaction.
+    /// Mixes two materials with their interaction (and derives the per-contact constants once).
     pub fn mix(a: &Material, b: &Material, inter: &Interaction) -> Self {
+        let e_star = effective_youngs(a, b);
+        let g_star = effective_shear(a, b);
+        let damping = -2.0 * SQRT_5_6 * restitution_beta(inter.restitution);
+        let gamma = inter.surface_energy;
+        let pi = std::f64::consts::PI;
+        let cohesive = gamma > 0.0;
+        let if_cohesive = |x: f64| if cohesive { x } else { 0.0 };
         PairParams {
-            e_star: effective_youngs(a, b),
-            g_star: effective_shear(a, b),
-            damping: -2.0 * SQRT_5_6 * restitution_beta(inter.restitution),
+            e_star,
+            g_star,
+            damping,
             friction: inter.static_friction,
             rolling_friction: inter.rolling_friction,
-            surface_energy: inter.surface_energy,
+            surface_energy: gamma,
             restitution: inter.restitution,
+            normal_damping_per_root: damping * (2.0 * e_star).sqrt(),
+            tangential_damping_per_root: damping * (8.0 * g_star).sqrt(),
+            jkr_sqrt_c: if_cohesive((pi * gamma / e_star).sqrt()),
+            jkr_adhesion: if_cohesive(4.0 * (pi * gamma * e_star).sqrt()),
+            jkr_l3_per_radius: if_cohesive(gamma * gamma / (e_star * e_star)),
         }
     }
 }

@@ -134,7 +134,7 @@ pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours)
                 let h = &mut hist[k];
                 let reach = rsum + gap;
                 if r2 >= reach * reach {
-                    if h.radius != 0.0 || h.touching {
+                    if h.radius != 0.0 || h.jkr_root != 0.0 {
                         *h = ContactHistory::default();
                     }
                     out[k] = PairOutput::default();

@@ -5,9 +5,11 @@
 //! - δ(a) = a²/R* − √(4πγa/E*)
 //! - length scale L = (R*γ²/E*²)^{1/3}
 //!
-//! The contact radius a(δ) is the largest real root of a⁴ − 2R*δa² − (4πγR*²/E*)a + R*²δ² = 0, taken in
-//! closed form (LAMMPS `gran_normal_jkr_contact_radius`) and polished by one Newton step on
-//! f(a) = a²/R* − 2√(πγa/E*) − δ.
+//! The contact radius a(δ) is the largest real root of a⁴ − 2R*δa² − (4πγR*²/E*)a + R*²δ² = 0. A new
+//! contact takes it in closed form (LAMMPS `gran_normal_jkr_contact_radius`) polished by one Newton
+//! step on f(a) = a²/R* − 2√(πγa/E*) − δ; a contact that existed last step is solved by Newton from
+//! last step's root in s = √a ([`contact_root_from`]: no cube root, no square root, one division per
+//! iteration, usually one or two iterations), converged to the same root to rounding.
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -113,6 +115,51 @@ pub fn contact_radius(overlap: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 
     a
 }
 
+/// True when a gap overlap δ ≤ 0 lies within the lifecycle's reach k·L (k = [`JkrLifecycle::break_overlap_over_l`]
+/// < 0), decided without a cube root: (−δ)³ against (−k)³ L³ with L³ = R* γ²/E*² (`l3_per_radius`).
+/// `inclusive` keeps δ = kL itself (EDEM V1); the hysteretic lifecycles break there.
+#[inline(always)]
+pub fn within_reach(overlap: f64, r_eff: f64, l3_per_radius: f64, k: f64, inclusive: bool) -> bool {
+    let d3 = -overlap * overlap * overlap; // (−δ)³ ≥ 0
+    let reach3 = -k * k * k * r_eff * l3_per_radius;
+    if inclusive {
+        d3 <= reach3
+    } else {
+        d3 < reach3
+    }
+}
+
+/// Largest number of Newton iterations [`contact_root_from`] takes before it gives up.
+pub const ROOT_ITERATIONS: usize = 8;
+
+/// √a of the stable-branch contact radius for overlap δ, by Newton from `s_prev` (last step's √a).
+///
+/// With s = √a the radius solves G(s) = s⁴ − k s − δR* = 0, k = 2√(πγ/E*) R* (`sqrt_c` = √(πγ/E*));
+/// G′ = 4s³ − k does not depend on δ and G is convex, so from any s on the stable branch (G′ > 0) the
+/// iterates reach the root monotonically after at most one overshoot to the right. Stops when a step
+/// is below 1e-10 s (the error after it is then ~1e-20 s); returns `None` when an iterate reaches
+/// the fold G′ ≤ 0 (no root: δ below the displacement limit) or does not settle in
+/// [`ROOT_ITERATIONS`] steps, so that the caller falls back to the closed form.
+#[inline(always)]
+pub fn contact_root_from(s_prev: f64, overlap: f64, r_eff: f64, sqrt_c: f64) -> Option<f64> {
+    let k = 2.0 * sqrt_c * r_eff;
+    let dr = overlap * r_eff;
+    let mut s = s_prev;
+    for _ in 0..ROOT_ITERATIONS {
+        let s3 = s * s * s;
+        let slope = 4.0 * s3 - k;
+        if slope.is_nan() || slope <= 0.0 {
+            return None;
+        }
+        let step = (s3 * s - k * s - dr) / slope;
+        s -= step;
+        if step.abs() <= 1e-10 * s {
+            return Some(s);
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,6 +227,59 @@ mod tests {
             }
             assert!(worst < 1e-12, "worst relative quartic residual {worst:e}");
         }
+    }
+
+    /// The warm start finds the closed form's root: along slow overlap paths (loading and unloading
+    /// into the gap, down to the displacement limit) it always succeeds, and whenever it succeeds
+    /// (fast paths, jumps across the whole range) it agrees with the closed form to 1e-13; below the
+    /// displacement limit it gives up (the closed form then takes the limit radius).
+    #[test]
+    fn warm_start_reaches_the_closed_form_root() {
+        let (r, g, e) = (1.25e-3, 1.43, 1.4286e7);
+        let l = length_scale(r, g, e);
+        let sqrt_c = (PI * g / e).sqrt();
+        let mut solved = 0;
+        for &(from, to, n, slow) in &[
+            (10.0, -2.55, 20_000, true), // slow unloading into the gap, 6e-4 L per step
+            (-2.55, 10.0, 20_000, true), // slow loading out of the gap
+            (1.0, 1e4, 20_000, true),    // slow loading, deep
+            (-2.55, 1e3, 400, false),    // fast loading
+            (1e4, -2.5, 3, false),       // jumps
+            (-2.5, 1e4, 3, false),
+        ] {
+            let mut s = contact_radius(from * l, r, g, e).sqrt();
+            for k in 1..=n {
+                let delta = l * (from + (to - from) * k as f64 / n as f64);
+                let cold = contact_radius(delta, r, g, e);
+                match contact_root_from(s, delta, r, sqrt_c) {
+                    Some(warm) => {
+                        assert!(
+                            (warm * warm / cold - 1.0).abs() < 1e-13,
+                            "δ/L = {}: warm {} closed form {cold}",
+                            delta / l,
+                            warm * warm
+                        );
+                        solved += 1;
+                    }
+                    None => assert!(!slow, "no root from {s} at δ/L = {}", delta / l),
+                }
+                s = cold.sqrt();
+            }
+        }
+        assert!(solved >= 60_000, "{solved}");
+        let s = contact_radius(-2.5 * l, r, g, e).sqrt();
+        assert_eq!(contact_root_from(s, -2.6 * l, r, sqrt_c), None);
+    }
+
+    #[test]
+    fn reach_without_a_cube_root() {
+        let (r, g, e) = (1.25e-3, 1.43, 1.4286e7);
+        let l = length_scale(r, g, e);
+        let l3r = g * g / (e * e);
+        let k = EDEM_CUTOFF_OVER_L;
+        assert!(within_reach(0.999 * k * l, r, l3r, k, true));
+        assert!(!within_reach(1.001 * k * l, r, l3r, k, true));
+        assert!(within_reach(0.0, r, l3r, k, false));
     }
 
     #[test]

@@ -76,8 +76,10 @@ pub struct ContactHistory {
     pub rolling: DVec3,
     /// Hertz contact radius √(R*δ) at the last evaluation (m), 0 when not touching.
     pub radius: f64,
-    /// Hysteretic JKR: the contact has formed and not yet broken.
-    pub touching: bool,
+    /// √a of the JKR contact radius at the last evaluation (m^½); > 0 while a cohesive contact
+    /// exists. It is the hysteretic lifecycles' memory (formed and not yet broken) and the start
+    /// of the next step's root solve.
+    pub jkr_root: f64,
 }
 
 impl ContactHistory {
@@ -150,23 +152,30 @@ pub fn evaluate(
         let alive = if delta > 0.0 {
             true
         } else {
-            let l = jkr::length_scale(r, gamma, p.e_star);
-            let reach = law.jkr_lifecycle.break_overlap_over_l() * l;
+            let k = law.jkr_lifecycle.break_overlap_over_l();
             if law.jkr_lifecycle.is_hysteretic() {
-                h.touching && delta > reach
+                h.jkr_root > 0.0 && jkr::within_reach(delta, r, p.jkr_l3_per_radius, k, false)
             } else {
-                delta >= reach
+                jkr::within_reach(delta, r, p.jkr_l3_per_radius, k, true)
             }
         };
         if !alive {
             *h = ContactHistory::default();
             return None;
         }
-        h.touching = true;
-        let a = jkr::contact_radius(delta, r, gamma, p.e_star);
-        let f = jkr::force(a, r, gamma, p.e_star);
+        // √a: Newton from last step's root, or the closed form for a new contact
+        let warm = if h.jkr_root > 0.0 {
+            jkr::contact_root_from(h.jkr_root, delta, r, p.jkr_sqrt_c)
+        } else {
+            None
+        };
+        let s = warm.unwrap_or_else(|| jkr::contact_radius(delta, r, gamma, p.e_star).sqrt());
+        h.jkr_root = s;
+        let a = s * s;
+        let repulsive = jkr::repulsive_force(a, r, p.e_star);
+        let f = repulsive - p.jkr_adhesion * a * s;
         let load = match law.friction_cap {
-            FrictionCap::Repulsive => jkr::repulsive_force(a, r, p.e_star),
+            FrictionCap::Repulsive => repulsive,
             FrictionCap::PullOffShifted => (f + 6.0 * std::f64::consts::PI * gamma * r).abs(),
         };
         (f, load)
@@ -180,8 +189,9 @@ pub fn evaluate(
 
     // 2. Normal damping (EDEM form; S_n = 0 across a JKR gap).
     let v_n = c.v_rel.dot(n);
-    let s_n = hertz::normal_stiffness(p.e_star, radius);
-    let eta_n = hertz::damping_coefficient(p.damping, s_n, c.m_eff);
+    // η = c √(S m*) with S_n = 2E*a, S_t = 8G*a: one square root √(a m*) serves both dashpots
+    let root_am = (radius * c.m_eff).sqrt();
+    let eta_n = p.normal_damping_per_root * root_am;
     let mut f_n = f_elastic - eta_n * v_n;
     if law.tensile_clamp {
         f_n = f_n.max(f_elastic.min(0.0));
@@ -209,7 +219,7 @@ pub fn evaluate(
             normal: n,
             v_t,
             stiffness: s_t,
-            damping: hertz::damping_coefficient(p.damping, s_t, c.m_eff),
+            damping: p.tangential_damping_per_root * root_am,
             limit: p.friction * load,
             dt: c.history_dt,
             slip: law.tangential.slip_spring,
