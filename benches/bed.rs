@@ -245,3 +245,26 @@ pub fn arg(name: &str) -> Option<String> {
         .position(|a| a == name)
         .and_then(|k| args.get(k + 1).cloned())
 }
+
+/// The machine's CPU time counters from /proc/stat, in ticks: (all, stolen by the hypervisor).
+/// `None` where /proc/stat cannot be read.
+pub fn cpu_ticks() -> Option<(u64, u64)> {
+    let text = std::fs::read_to_string("/proc/stat").ok()?;
+    let line = text.lines().find(|l| l.starts_with("cpu "))?;
+    let v: Vec<u64> = line
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    // user nice system idle iowait irq softirq steal (guest times are inside user)
+    let all = v.iter().take(8).sum();
+    Some((all, *v.get(7)?))
+}
+
+/// Percentage of the machine's CPU time stolen by the hypervisor between two [`cpu_ticks`] readings.
+pub fn steal_percent(before: Option<(u64, u64)>, after: Option<(u64, u64)>) -> f64 {
+    match (before, after) {
+        (Some((a0, s0)), Some((a1, s1))) if a1 > a0 => 100.0 * (s1 - s0) as f64 / (a1 - a0) as f64,
+        _ => f64::NAN,
+    }
+}

@@ -4,7 +4,7 @@
 //! appends JSON lines to target/bench/reference_bed.jsonl for `benches/ratio.py`.
 //!
 //! `cargo bench --bench reference_bed -- [--bed 5k|45k] [--data DIR] [--settle-steps N] [--steps N]
-//! [--model coh|nocoh] [--rolling Standard|RelativeSpin] [--threads 1|2]`
+//! [--model coh|nocoh] [--rolling Standard|RelativeSpin] [--threads 1|2] [--settled FILE] [--repeat N]`
 //! With `--data DIR`, DIR/bed5k.data and DIR/bed45k.data from `tools/make_bed.py` are read (the peers'
 //! exact lattice); otherwise soilbin draws the same lattice with its own generator.
 
@@ -29,6 +29,12 @@ fn main() {
     let only_model = arg("--model");
     let only_rolling = arg("--rolling");
     let only_threads: Option<usize> = arg("--threads").and_then(|s| s.parse().ok());
+    // `--repeat N`: time each case N times and keep the fastest (the machine is shared: the
+    // hypervisor's steal, printed per case, moves single runs by tens of per cent)
+    let repeat: usize = arg("--repeat")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1)
+        .max(1);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "machine: {} logical CPUs, load average {}",
@@ -43,8 +49,8 @@ fn main() {
         .append(true)
         .open("target/bench/reference_bed.jsonl")
         .expect("open jsonl");
-    println!("| bed | N | model | rolling | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| bed | N | model | rolling | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % | steal % |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, lx, ly, timed) in bed::BEDS {
         if only.as_deref().is_some_and(|o| o != name) {
             continue;
@@ -62,8 +68,21 @@ fn main() {
         // Settle (all threads), cohesion off, relative-spin rolling as LIGGGHTS settles its bed.
         let mut settled =
             bed::build(particles, lx, ly, 0.0, RollingModel::RelativeSpin).expect("bed");
+        // `--settled FILE`: reuse a settled bed written by an earlier run (same code or not: for
+        // A/B timing of two builds on the very same state), else settle and write it there
+        let cache = arg("--settled").map(|f| std::path::PathBuf::from(format!("{f}.{name}")));
+        let cached = cache.as_ref().and_then(|f| std::fs::read(f).ok());
         let t0 = Instant::now();
-        settled.run(settle_steps).expect("settle");
+        if let Some(bytes) = cached {
+            let state: SimState = bincode::deserialize(&bytes).expect("settled bed cache");
+            settled.restore(state).expect("restore settled bed");
+        } else {
+            settled.run(settle_steps).expect("settle");
+            if let Some(f) = &cache {
+                std::fs::write(f, bincode::serialize(&settled.state()).expect("encode"))
+                    .expect("write settled bed cache");
+            }
+        }
         let ts = t0.elapsed().as_secs_f64();
         let d = settled.diagnostics();
         let (surface, phi) = bed::bed_stats(&settled, lx, ly);
@@ -94,24 +113,34 @@ fn main() {
                     .num_threads(threads)
                     .build()
                     .expect("pool");
-                let (wall, sim) = pool.install(|| {
-                    let mut sim = settled.clone();
-                    sim.set_materials(bed::materials(gamma).0)
-                        .expect("materials");
-                    sim.set_law(ContactLaw {
-                        rolling,
-                        ..Default::default()
-                    })
-                    .expect("law");
-                    sim.reset_stage_times();
-                    let r0 = sim.neighbours().rebuilds;
-                    let t = Instant::now();
-                    sim.run(steps).expect("bench run");
-                    let wall = t.elapsed().as_secs_f64();
-                    let rebuilds = sim.neighbours().rebuilds - r0;
-                    (wall, (sim, rebuilds))
-                });
-                let (sim, rebuilds) = sim;
+                let mut best: Option<(f64, f64, Simulation, u64)> = None;
+                for _ in 0..repeat {
+                    let (wall, steal, sim, rebuilds) = pool.install(|| {
+                        let mut sim = settled.clone();
+                        sim.set_materials(bed::materials(gamma).0)
+                            .expect("materials");
+                        sim.set_law(ContactLaw {
+                            rolling,
+                            ..Default::default()
+                        })
+                        .expect("law");
+                        sim.reset_stage_times();
+                        let r0 = sim.neighbours().rebuilds;
+                        let c0 = bed::cpu_ticks();
+                        let t = Instant::now();
+                        sim.run(steps).expect("bench run");
+                        let wall = t.elapsed().as_secs_f64();
+                        let steal = bed::steal_percent(c0, bed::cpu_ticks());
+                        let rebuilds = sim.neighbours().rebuilds - r0;
+                        (wall, steal, sim, rebuilds)
+                    });
+                    if best.as_ref().is_none_or(|b| wall < b.0) {
+                        best = Some((wall, steal, sim, rebuilds));
+                    }
+                }
+                let Some((wall, steal, sim, rebuilds)) = best else {
+                    continue;
+                };
                 let st = sim.stage_times();
                 let tot = st.total().as_secs_f64().max(1e-12);
                 let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / tot;
@@ -119,12 +148,13 @@ fn main() {
                 let cpp = 2.0 * sim.contact_count() as f64 / n as f64;
                 let bpp = sim.bytes_per_particle();
                 println!(
-                    "| {name} | {n} | {model} | {roll} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
+                    "| {name} | {n} | {model} | {roll} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {steal:.0} |",
                     pct(st.pair_forces), pct(st.wall_forces), pct(st.gather_kick), pct(st.kick_drift), pct(st.rebuild)
                 );
                 writeln!(
                     jsonl,
-                    "{{\"code\":\"soilbin\",\"bed\":\"{name}\",\"n\":{n},\"model\":\"{model}\",\"rolling\":\"{roll}\",\"threads\":{threads},\"steps\":{steps},\"wall_s\":{wall},\"psteps_per_s\":{rate},\"contacts_per_particle\":{cpp},\"bytes_per_particle\":{bpp},\"rebuilds\":{rebuilds},\"load\":\"{}\"}}",
+                    "{{\"code\":\"soilbin\",\"bed\":\"{name}\",\"n\":{n},\"model\":\"{model}\",\"rolling\":\"{roll}\",\"threads\":{threads},\"steps\":{steps},\"wall_s\":{wall},\"psteps_per_s\":{rate},\"contacts_per_particle\":{cpp},\"bytes_per_particle\":{bpp},\"rebuilds\":{rebuilds},\"steal_percent\":{},\"repeat\":{repeat},\"load\":\"{}\"}}",
+                    if steal.is_finite() { format!("{steal:.1}") } else { "null".into() },
                     load.trim()
                 )
                 .ok();
