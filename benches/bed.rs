@@ -268,3 +268,21 @@ pub fn steal_percent(before: Option<(u64, u64)>, after: Option<(u64, u64)>) -> f
         _ => f64::NAN,
     }
 }
+
+/// CPU time this process has used so far (s, user + system, from /proc/self/stat; NaN where it
+/// cannot be read). Unlike wall time it leaves out what the hypervisor stole.
+pub fn process_cpu_seconds() -> f64 {
+    let Ok(text) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // fields after the parenthesised command name: state is field 3, utime 14, stime 15
+    let Some(rest) = text.rsplit_once(')').map(|(_, r)| r) else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |k: usize| f.get(k).and_then(|x| x.parse::<f64>().ok());
+    match (ticks(11), ticks(12)) {
+        (Some(u), Some(s)) => (u + s) / 100.0, // USER_HZ is 100 on Linux
+        _ => f64::NAN,
+    }
+}

@@ -49,8 +49,8 @@ fn main() {
         .append(true)
         .open("target/bench/reference_bed.jsonl")
         .expect("open jsonl");
-    println!("| bed | N | model | rolling | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % | steal % |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| bed | N | model | rolling | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % | steal % | cpu s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, lx, ly, timed) in bed::BEDS {
         if only.as_deref().is_some_and(|o| o != name) {
             continue;
@@ -113,9 +113,9 @@ fn main() {
                     .num_threads(threads)
                     .build()
                     .expect("pool");
-                let mut best: Option<(f64, f64, Simulation, u64)> = None;
+                let mut best: Option<(f64, f64, f64, Simulation, u64)> = None;
                 for _ in 0..repeat {
-                    let (wall, steal, sim, rebuilds) = pool.install(|| {
+                    let (wall, steal, cpu, sim, rebuilds) = pool.install(|| {
                         let mut sim = settled.clone();
                         sim.set_materials(bed::materials(gamma).0)
                             .expect("materials");
@@ -127,18 +127,20 @@ fn main() {
                         sim.reset_stage_times();
                         let r0 = sim.neighbours().rebuilds;
                         let c0 = bed::cpu_ticks();
+                        let cpu0 = bed::process_cpu_seconds();
                         let t = Instant::now();
                         sim.run(steps).expect("bench run");
                         let wall = t.elapsed().as_secs_f64();
                         let steal = bed::steal_percent(c0, bed::cpu_ticks());
+                        let cpu = bed::process_cpu_seconds() - cpu0;
                         let rebuilds = sim.neighbours().rebuilds - r0;
-                        (wall, steal, sim, rebuilds)
+                        (wall, steal, cpu, sim, rebuilds)
                     });
                     if best.as_ref().is_none_or(|b| wall < b.0) {
-                        best = Some((wall, steal, sim, rebuilds));
+                        best = Some((wall, steal, cpu, sim, rebuilds));
                     }
                 }
-                let Some((wall, steal, sim, rebuilds)) = best else {
+                let Some((wall, steal, cpu, sim, rebuilds)) = best else {
                     continue;
                 };
                 let st = sim.stage_times();
@@ -148,7 +150,7 @@ fn main() {
                 let cpp = 2.0 * sim.contact_count() as f64 / n as f64;
                 let bpp = sim.bytes_per_particle();
                 println!(
-                    "| {name} | {n} | {model} | {roll} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {steal:.0} |",
+                    "| {name} | {n} | {model} | {roll} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {steal:.0} | {cpu:.2} |",
                     pct(st.pair_forces), pct(st.wall_forces), pct(st.gather_kick), pct(st.kick_drift), pct(st.rebuild)
                 );
                 writeln!(

@@ -134,19 +134,23 @@ pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours)
                 let h = &mut hist[k];
                 let reach = rsum + gap;
                 if r2 >= reach * reach {
+                    // an empty history means no contact last step, so its output is already
+                    // zero (a rebuild zeroes them all): untouched lines are not written
                     if h.radius != 0.0 || h.jkr_root != 0.0 {
                         *h = ContactHistory::default();
+                        out[k] = PairOutput::default();
                     }
-                    out[k] = PairOutput::default();
                     continue;
                 }
                 let dist = r2.sqrt();
-                let n = d / dist;
+                // one division for both 1/|d| and R* = R_i R_j / (R_i + R_j)
+                let q = 1.0 / (dist * rsum);
+                let n = d * (rsum * q);
                 let delta = rsum - dist;
-                let rel = delta / ri.min(rj);
-                if rel > peak.relative {
+                let r_min = ri.min(rj);
+                if delta > peak.relative * r_min {
                     peak = OverlapPeak {
-                        relative: rel,
+                        relative: delta / r_min,
                         index: base + k,
                     };
                 }
@@ -155,7 +159,7 @@ pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours)
                 let input = ContactInput {
                     normal: n,
                     overlap: delta,
-                    r_eff: ri * rj / rsum,
+                    r_eff: ri * rj * dist * q,
                     m_eff: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
                     lever_i: li,
                     lever_j: lj,

@@ -77,6 +77,8 @@ pub fn force(a: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 {
 }
 
 /// The Hertz-like repulsive part 4E*a³/(3R*) (EDEM's friction load, contact-model.md §2.1).
+/// On the root a² = 2√(πγ/E*) R* √a + δR*, so it is also (4/3)E* a (2√(πγ/E*) √a + δ), which the
+/// contact kernel uses (no division).
 #[inline(always)]
 pub fn repulsive_force(a: f64, r_eff: f64, e_star: f64) -> f64 {
     4.0 * e_star * a * a * a / (3.0 * r_eff)
@@ -137,7 +139,7 @@ pub const ROOT_ITERATIONS: usize = 8;
 /// With s = √a the radius solves G(s) = s⁴ − k s − δR* = 0, k = 2√(πγ/E*) R* (`sqrt_c` = √(πγ/E*));
 /// G′ = 4s³ − k does not depend on δ and G is convex, so from any s on the stable branch (G′ > 0) the
 /// iterates reach the root monotonically after at most one overshoot to the right. Stops when a step
-/// is below 1e-10 s (the error after it is then ~1e-20 s); returns `None` when an iterate reaches
+/// is below 1e-8 s (the error after it is then ~1e-16 s); returns `None` when an iterate reaches
 /// the fold G′ ≤ 0 (no root: δ below the displacement limit) or does not settle in
 /// [`ROOT_ITERATIONS`] steps, so that the caller falls back to the closed form.
 #[inline(always)]
@@ -153,7 +155,9 @@ pub fn contact_root_from(s_prev: f64, overlap: f64, r_eff: f64, sqrt_c: f64) -> 
         }
         let step = (s3 * s - k * s - dr) / slope;
         s -= step;
-        if step.abs() <= 1e-10 * s {
+        // the error left after a step ε·s is about (G″/2G′) ε² s² ≈ 1.5 ε² s away from the fold:
+        // below rounding once ε ≤ 1e-8
+        if step.abs() <= 1e-8 * s {
             return Some(s);
         }
     }

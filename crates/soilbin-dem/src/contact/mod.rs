@@ -172,7 +172,8 @@ pub fn evaluate(
         let s = warm.unwrap_or_else(|| jkr::contact_radius(delta, r, gamma, p.e_star).sqrt());
         h.jkr_root = s;
         let a = s * s;
-        let repulsive = jkr::repulsive_force(a, r, p.e_star);
+        // 4E*a³/(3R*) with a²/R* = 2√(πγ/E*) √a + δ on the root
+        let repulsive = (4.0 / 3.0) * p.e_star * a * (2.0 * p.jkr_sqrt_c * s + delta);
         let f = repulsive - p.jkr_adhesion * a * s;
         let load = match law.friction_cap {
             FrictionCap::Repulsive => repulsive,
