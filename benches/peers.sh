@@ -2,11 +2,14 @@
 # Runs LAMMPS and LIGGGHTS on the reference bed (shared/peers, their own inputs), then soilbin's bench on
 # the very same lattice file, one after the other on this machine, and prints soilbin/peer ratios.
 # usage: benches/peers.sh [5k|45k]      needs: apt-get install -y lammps liggghts; python3
+# REPEAT=N times every timed case, for each code, and keeps the fastest (the machine is shared: single
+# runs move by tens of per cent); each line records the hypervisor's steal during its run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BED=${1:-5k}
 PEERS=${PEERS:-$(cd ../shared/peers && pwd)}
 RUNS=${RUNS:-$(mktemp -d)}
+REPEAT=${REPEAT:-1}
 case $BED in
   5k) LX=0.12; LY=0.05; NB=6000 ;;
   45k) LX=0.5; LY=0.1; NB=2000 ;;
@@ -16,14 +19,17 @@ MPI="mpirun --allow-run-as-root -np"
 OUT=$RUNS/peers.jsonl
 : > "$OUT"
 python3 "$PEERS/tools/make_bed.py" "$RUNS/bed$BED.data" $LX $LY
-loop() { # code np model log -> jsonl line from "Loop time of T on P procs for S steps with N atoms"
+ticks() { awk '/^cpu /{s=0; for(i=2;i<=9;i++) s+=$i; print s, $9}' /proc/stat; }
+loop() { # code np model log ticks_before -> jsonl line from "Loop time of T on P procs for S steps with N atoms"
   local line; line=$(grep -m1 "^Loop time" "$4")
-  python3 - "$1" "$2" "$3" "$line" "$BED" >> "$OUT" <<'PY'
+  python3 - "$1" "$2" "$3" "$line" "$BED" "$5" "$(ticks)" >> "$OUT" <<'PY'
 import sys, json
-code, np_, model, line, bed = sys.argv[1:6]
+code, np_, model, line, bed, t0, t1 = sys.argv[1:8]
 w = line.split(); t = float(w[3]); steps = int(w[8]); n = int(w[11])
+(a0, s0), (a1, s1) = [tuple(map(int, x.split())) for x in (t0, t1)]
+steal = round(100.0 * (s1 - s0) / (a1 - a0), 1) if a1 > a0 else None
 print(json.dumps({"code": code, "bed": bed, "n": n, "model": model, "threads": int(np_), "steps": steps,
-                  "wall_s": t, "psteps_per_s": n * steps / t}))
+                  "wall_s": t, "psteps_per_s": n * steps / t, "steal_percent": steal}))
 PY
 }
 echo "settling with LAMMPS and LIGGGHTS (2 ranks, 20,000 steps)…"
@@ -31,20 +37,24 @@ echo "settling with LAMMPS and LIGGGHTS (2 ranks, 20,000 steps)…"
    -var nsettle 20000 -var out "$RUNS/lmp_bed$BED" -log "$RUNS/lmp_settle.log" -screen none)
 (cd "$PEERS/liggghts" && $MPI 2 liggghts -in in.settle -var data "$RUNS/bed$BED.data" -var Lx $LX -var Ly $LY -var ced 0 \
    -var nsettle 20000 -var out "$RUNS/lig_bed$BED" -log "$RUNS/lig_settle.log" -screen none)
+for rep in $(seq "$REPEAT"); do
 for np in 1 2; do
   for model in coh nocoh; do
     if [ $model = coh ]; then g=1.43; c=4.74e5; else g=0; c=0; fi
     run="lmp"; [ $np -gt 1 ] && run="$MPI $np lmp"
+    t0=$(ticks)
     (cd "$PEERS/lammps" && $run -in in.bench -var in "$RUNS/lmp_bed$BED" -var Lx $LX -var Ly $LY -var gam $g -var nbench $NB \
        -log "$RUNS/lmp_$model$np.log" -screen none)
-    loop lammps $np $model "$RUNS/lmp_$model$np.log"
+    loop lammps $np $model "$RUNS/lmp_$model$np.log" "$t0"
     run="liggghts"; [ $np -gt 1 ] && run="$MPI $np liggghts"
+    t0=$(ticks)
     (cd "$PEERS/liggghts" && $run -in in.bench -var in "$RUNS/lig_bed$BED" -var Lx $LX -var Ly $LY -var ced $c -var nbench $NB \
        -log "$RUNS/lig_$model$np.log" -screen none)
-    loop liggghts $np $model "$RUNS/lig_$model$np.log"
+    loop liggghts $np $model "$RUNS/lig_$model$np.log" "$t0"
   done
 done
+done
 rm -f target/bench/reference_bed.jsonl
-cargo bench --bench reference_bed -- --bed "$BED" --data "$RUNS"
+cargo bench --bench reference_bed -- --bed "$BED" --data "$RUNS" --repeat "$REPEAT"
 python3 benches/ratio.py "$OUT" target/bench/reference_bed.jsonl
 echo "peer logs: $RUNS"
