@@ -8,7 +8,7 @@ use soilbin_scene::Scene;
 /// Leading bytes of every checkpoint payload.
 pub const MAGIC: &[u8; 8] = b"SBCKPT\0\0";
 /// Layout version; bumped when the layout changes.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// The names a restarted scene must match.
 #[derive(Debug, PartialEq, Serialize, Deserialize)]

@@ -117,7 +117,7 @@ fn impossible_funnel_is_refused_with_its_line() {
     let dir = std::env::temp_dir().join(format!("soilbin-calibration-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let campaign = campaign_in(&dir, |t| {
-        t.replace("outlet_diameter: 0.08", "outlet_diameter: 0.02")
+        t.replace("outlet_diameter: 0.10", "outlet_diameter: 0.02")
     });
     let out = Command::new(bin())
         .args(["calibrate", campaign.to_str().unwrap(), "--quiet"])

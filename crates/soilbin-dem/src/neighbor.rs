@@ -20,22 +20,28 @@ use serde::{Deserialize, Serialize};
 
 /// Rows (particles) per parallel task. Fixed, so that nothing depends on the thread count.
 pub(crate) const ROW_CHUNK: usize = 256;
-/// Pairs per parallel task.
-pub(crate) const PAIR_CHUNK: usize = 1024;
 
-/// What a particle–particle contact produced this step.
+/// What a particle–particle contact gives its second particle this step (the first particle's share
+/// is summed over its row by the force stage itself, into [`RowTotal`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PairOutput {
     /// Force on the first particle (the second gets the opposite).
     pub force: DVec3,
-    /// Torque on the first particle.
-    pub torque_i: DVec3,
     /// Torque on the second particle.
     pub torque_j: DVec3,
-    /// Standard rolling-torque limit on the first particle.
-    pub rolling_i: f64,
     /// Standard rolling-torque limit on the second particle.
     pub rolling_j: f64,
+}
+
+/// The sum, in pair order, of what a particle's own row (the pairs where it is first) gives it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RowTotal {
+    /// Σ force on the particle.
+    pub force: DVec3,
+    /// Σ torque on the particle (without the Standard rolling torque).
+    pub torque: DVec3,
+    /// Σ Standard rolling-torque limits.
+    pub rolling: f64,
 }
 
 /// The Verlet pair list (half list, CSR by first particle) with per-pair history and output.
@@ -49,8 +55,12 @@ pub struct PairList {
     pub second: Vec<u32>,
     /// Persistent contact state.
     pub history: Vec<ContactHistory>,
-    /// Output of the last force evaluation.
+    /// Output of the last force evaluation, for the second particles.
     pub out: Vec<PairOutput>,
+    /// Per particle, its row's total at the last force evaluation (recomputed every evaluation, so
+    /// not part of a checkpoint).
+    #[serde(skip)]
+    pub row_total: Vec<RowTotal>,
     /// Pairs in which particle p is second: `second_pairs[second_start[p]..second_start[p+1]]`.
     pub second_start: Vec<u32>,
     /// Pair indices, increasing within each particle's range.
@@ -555,6 +565,7 @@ impl Neighbours {
             + size_of::<WallOutput>()
             + size_of::<Option<SurfacePoint>>();
         let per_particle = 3 * size_of::<u32>()
+            + size_of::<RowTotal>()
             + size_of::<DVec3>()
             + 2 * size_of::<u32>()
             + Particles::bytes_per_particle();

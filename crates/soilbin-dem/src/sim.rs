@@ -952,9 +952,9 @@ impl Simulation {
     pub fn contact_count(&self) -> usize {
         self.nb
             .pairs
-            .out
+            .history
             .iter()
-            .filter(|o| **o != crate::neighbor::PairOutput::default())
+            .filter(|h| h.radius != 0.0 || h.jkr_root != 0.0)
             .count()
     }
 

@@ -10,7 +10,7 @@
 use crate::contact::rolling::standard_torque;
 use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
 use crate::material::PairTable;
-use crate::neighbor::{Neighbours, PairOutput, WallOutput, PAIR_CHUNK, ROW_CHUNK};
+use crate::neighbor::{Neighbours, PairOutput, RowTotal, WallOutput, ROW_CHUNK};
 use crate::particles::Particles;
 use crate::wall::{SurfacePoint, Wall, Wrench};
 use glam::DVec3;
@@ -113,77 +113,153 @@ pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64, overlap_bo
     Drift { disp2, runaway }
 }
 
-/// Stage 3a: every particle pair once. Returns the largest δ / min(R_i, R_j).
+/// Stage 3a: every particle pair once, row by row (a row is the pairs whose first particle is i).
+/// The first particle's share is summed over its row in pair order into `row_total[i]`; the second
+/// particle's share is written per pair for the gather. Returns the largest δ / min(R_i, R_j).
 pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours) -> OverlapPeak {
-    let gap = nb.gap_pair;
+    let n = p.len();
     let pl = &mut nb.pairs;
-    let (first, second) = (&pl.first, &pl.second);
-    pl.history
-        .par_chunks_mut(PAIR_CHUNK)
-        .zip(pl.out.par_chunks_mut(PAIR_CHUNK))
-        .enumerate()
-        .map(|(ch, (hist, out))| {
-            let base = ch * PAIR_CHUNK;
-            let mut peak = OverlapPeak::NONE;
-            for k in 0..hist.len() {
-                let (i, j) = (first[base + k] as usize, second[base + k] as usize);
-                let d = p.position[i] - p.position[j];
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let rsum = ri + rj;
-                let r2 = d.length_squared();
-                let h = &mut hist[k];
-                let reach = rsum + gap;
-                if r2 >= reach * reach {
-                    // an empty history means no contact last step, so its output is already
-                    // zero (a rebuild zeroes them all): untouched lines are not written
-                    if h.radius != 0.0 || h.jkr_root != 0.0 {
-                        *h = ContactHistory::default();
-                        out[k] = PairOutput::default();
-                    }
-                    continue;
+    pl.row_total.resize(n, RowTotal::default());
+    if n == 0 {
+        return OverlapPeak::NONE;
+    }
+    let rows = PairRows {
+        ctx,
+        p,
+        gap: nb.gap_pair,
+        row_start: &pl.row_start,
+        second: &pl.second,
+    };
+    rows.run(0, n, &mut pl.history, &mut pl.out, &mut pl.row_total)
+}
+
+/// The read-only inputs of [`pair_forces`], split recursively over blocks of rows.
+struct PairRows<'a> {
+    ctx: ForceContext<'a>,
+    p: &'a Particles,
+    gap: f64,
+    row_start: &'a [u32],
+    second: &'a [u32],
+}
+
+impl PairRows<'_> {
+    /// Rows `r0..r1`, whose pairs are the given slices. Halves at a multiple of [`ROW_CHUNK`] rows
+    /// with `rayon::join` (no allocation; the split points do not depend on the thread count, and
+    /// nothing summed depends on them).
+    fn run(
+        &self,
+        r0: usize,
+        r1: usize,
+        hist: &mut [ContactHistory],
+        out: &mut [PairOutput],
+        total: &mut [RowTotal],
+    ) -> OverlapPeak {
+        if r1 - r0 > ROW_CHUNK {
+            let mid = r0 + (r1 - r0).div_ceil(2 * ROW_CHUNK) * ROW_CHUNK;
+            let cut = (self.row_start[mid] - self.row_start[r0]) as usize;
+            let (h0, h1) = hist.split_at_mut(cut);
+            let (o0, o1) = out.split_at_mut(cut);
+            let (t0, t1) = total.split_at_mut(mid - r0);
+            let (a, b) = rayon::join(
+                || self.run(r0, mid, h0, o0, t0),
+                || self.run(mid, r1, h1, o1, t1),
+            );
+            return OverlapPeak::max(a, b);
+        }
+        let base = self.row_start[r0] as usize;
+        let mut peak = OverlapPeak::NONE;
+        for i in r0..r1 {
+            let (q0, q1) = (
+                self.row_start[i] as usize - base,
+                self.row_start[i + 1] as usize - base,
+            );
+            total[i - r0] = self.row(i, base + q0, &mut hist[q0..q1], &mut out[q0..q1], &mut peak);
+        }
+        peak
+    }
+
+    /// The pairs of particle `i` (global index of the first: `first`).
+    #[inline(always)]
+    fn row(
+        &self,
+        i: usize,
+        first: usize,
+        hist: &mut [ContactHistory],
+        out: &mut [PairOutput],
+        peak: &mut OverlapPeak,
+    ) -> RowTotal {
+        let p = self.p;
+        let ctx = self.ctx;
+        let (xi, ri, vi, wi) = (
+            p.position[i],
+            p.radius[i],
+            p.velocity[i],
+            p.angular_velocity[i],
+        );
+        let (inv_mi, inv_ii, mat_i) = (p.inv_mass[i], p.inv_inertia[i], p.material[i]);
+        let second = &self.second[first..first + hist.len()];
+        let mut acc = RowTotal::default();
+        for k in 0..hist.len() {
+            let j = second[k] as usize;
+            let d = xi - p.position[j];
+            let rj = p.radius[j];
+            let rsum = ri + rj;
+            let r2 = d.length_squared();
+            let h = &mut hist[k];
+            let reach = rsum + self.gap;
+            if r2 >= reach * reach {
+                // an empty history means no contact last step, so its output is already zero (a
+                // rebuild zeroes them all): untouched lines are not written
+                if h.radius != 0.0 || h.jkr_root != 0.0 {
+                    *h = ContactHistory::default();
+                    out[k] = PairOutput::default();
                 }
-                let dist = r2.sqrt();
-                // one division for both 1/|d| and R* = R_i R_j / (R_i + R_j)
-                let q = 1.0 / (dist * rsum);
-                let n = d * (rsum * q);
-                let delta = rsum - dist;
-                let r_min = ri.min(rj);
-                if delta > peak.relative * r_min {
-                    peak = OverlapPeak {
-                        relative: delta / r_min,
-                        index: base + k,
-                    };
-                }
-                let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
-                let (wi, wj) = (p.angular_velocity[i], p.angular_velocity[j]);
-                let input = ContactInput {
-                    normal: n,
-                    overlap: delta,
-                    r_eff: ri * rj * dist * q,
-                    m_eff: 1.0 / (p.inv_mass[i] + p.inv_mass[j]),
-                    lever_i: li,
-                    lever_j: lj,
-                    v_rel: (p.velocity[i] - p.velocity[j]) - (li * wi + lj * wj).cross(n),
-                    omega_rel: wi - wj,
-                    inv_inertia_sum: p.inv_inertia[i] + p.inv_inertia[j],
-                    dt: ctx.dt,
-                    history_dt: ctx.history_dt,
-                };
-                let params = ctx.table.get(p.material[i], p.material[j]);
-                out[k] = match evaluate(ctx.law, params, &input, h) {
-                    Some(o) => PairOutput {
-                        force: o.force,
-                        torque_i: o.torque_i,
-                        torque_j: o.torque_j,
-                        rolling_i: o.rolling_limit_i,
-                        rolling_j: o.rolling_limit_j,
-                    },
-                    None => PairOutput::default(),
+                continue;
+            }
+            let dist = r2.sqrt();
+            // one division for both 1/|d| and R* = R_i R_j / (R_i + R_j)
+            let q = 1.0 / (dist * rsum);
+            let n = d * (rsum * q);
+            let delta = rsum - dist;
+            let r_min = ri.min(rj);
+            if delta > peak.relative * r_min {
+                *peak = OverlapPeak {
+                    relative: delta / r_min,
+                    index: first + k,
                 };
             }
-            peak
-        })
-        .reduce(|| OverlapPeak::NONE, OverlapPeak::max)
+            let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+            let wj = p.angular_velocity[j];
+            let input = ContactInput {
+                normal: n,
+                overlap: delta,
+                r_eff: ri * rj * dist * q,
+                m_eff: 1.0 / (inv_mi + p.inv_mass[j]),
+                lever_i: li,
+                lever_j: lj,
+                v_rel: (vi - p.velocity[j]) - (li * wi + lj * wj).cross(n),
+                omega_rel: wi - wj,
+                inv_inertia_sum: inv_ii + p.inv_inertia[j],
+                dt: ctx.dt,
+                history_dt: ctx.history_dt,
+            };
+            let params = ctx.table.get(mat_i, p.material[j]);
+            out[k] = match evaluate(ctx.law, params, &input, h) {
+                Some(o) => {
+                    acc.force += o.force;
+                    acc.torque += o.torque_i;
+                    acc.rolling += o.rolling_limit_i;
+                    PairOutput {
+                        force: o.force,
+                        torque_j: o.torque_j,
+                        rolling_j: o.rolling_limit_j,
+                    }
+                }
+                None => PairOutput::default(),
+            };
+        }
+        acc
+    }
 }
 
 /// Stage 3b: every particle–wall candidate, particle by particle (a particle's candidates with one
@@ -444,15 +520,10 @@ pub(crate) fn gather_kick(
             let mut bad = None;
             for k in 0..v.len() {
                 let i = base + k;
-                let mut fi = gravity / inv_mass[i];
-                let mut ti = DVec3::ZERO;
-                let mut limit = 0.0;
-                for q in pl.row_start[i] as usize..pl.row_start[i + 1] as usize {
-                    let o = &pl.out[q];
-                    fi += o.force;
-                    ti += o.torque_i;
-                    limit += o.rolling_i;
-                }
+                let row = &pl.row_total[i];
+                let mut fi = gravity / inv_mass[i] + row.force;
+                let mut ti = row.torque;
+                let mut limit = row.rolling;
                 for &q in
                     &pl.second_pairs[pl.second_start[i] as usize..pl.second_start[i + 1] as usize]
                 {
