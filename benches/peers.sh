@@ -10,6 +10,7 @@ BED=${1:-5k}
 PEERS=${PEERS:-$(cd ../shared/peers && pwd)}
 RUNS=${RUNS:-$(mktemp -d)}
 REPEAT=${REPEAT:-1}
+mkdir -p "$RUNS"
 case $BED in
   5k) LX=0.12; LY=0.05; NB=6000 ;;
   45k) LX=0.5; LY=0.1; NB=2000 ;;
