@@ -130,10 +130,74 @@ pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours)
         row_start: &pl.row_start,
         second: &pl.second,
     };
-    rows.run(0, n, &mut pl.history, &mut pl.out, &mut pl.row_total)
+    let block = (&mut pl.history[..], &mut pl.out[..], &mut pl.row_total[..]);
+    over_row_blocks(0, n, &pl.row_start, block, &|r0, r1, b| {
+        rows.block(r0, r1, b)
+    })
 }
 
-/// The read-only inputs of [`pair_forces`], split recursively over blocks of rows.
+/// The pair stage's per-pair and per-row slices of one block of rows.
+type PairBlock<'a> = (
+    &'a mut [ContactHistory],
+    &'a mut [PairOutput],
+    &'a mut [RowTotal],
+);
+
+/// The wall stage's per-candidate slices of one block of rows.
+type WallBlock<'a> = (
+    &'a mut [ContactHistory],
+    &'a mut [WallOutput],
+    &'a mut [Option<SurfacePoint>],
+);
+
+/// The slices of a block of rows, cut in two at a contact offset and a row offset.
+trait RowBlock: Send + Sized {
+    fn split_at(self, contacts: usize, rows: usize) -> (Self, Self);
+}
+
+impl RowBlock for PairBlock<'_> {
+    fn split_at(self, contacts: usize, rows: usize) -> (Self, Self) {
+        let (h0, h1) = self.0.split_at_mut(contacts);
+        let (o0, o1) = self.1.split_at_mut(contacts);
+        let (t0, t1) = self.2.split_at_mut(rows);
+        ((h0, o0, t0), (h1, o1, t1))
+    }
+}
+
+impl RowBlock for WallBlock<'_> {
+    fn split_at(self, contacts: usize, _rows: usize) -> (Self, Self) {
+        let (h0, h1) = self.0.split_at_mut(contacts);
+        let (o0, o1) = self.1.split_at_mut(contacts);
+        let (g0, g1) = self.2.split_at_mut(contacts);
+        ((h0, o0, g0), (h1, o1, g1))
+    }
+}
+
+/// Runs `leaf(r0, r1, block)` over rows `r0..r1` of a CSR list (`start`), halving at multiples of
+/// [`ROW_CHUNK`] rows with `rayon::join` until a block has at most that many rows. No allocation;
+/// the split points do not depend on the thread count, and nothing that is summed depends on them.
+/// Returns the largest overlap the leaves found.
+fn over_row_blocks<B: RowBlock, F: Fn(usize, usize, B) -> OverlapPeak + Sync>(
+    r0: usize,
+    r1: usize,
+    start: &[u32],
+    block: B,
+    leaf: &F,
+) -> OverlapPeak {
+    if r1 - r0 > ROW_CHUNK {
+        let mid = r0 + (r1 - r0).div_ceil(2 * ROW_CHUNK) * ROW_CHUNK;
+        let cut = (start[mid] - start[r0]) as usize;
+        let (a, b) = block.split_at(cut, mid - r0);
+        let (pa, pb) = rayon::join(
+            || over_row_blocks(r0, mid, start, a, leaf),
+            || over_row_blocks(mid, r1, start, b, leaf),
+        );
+        return OverlapPeak::max(pa, pb);
+    }
+    leaf(r0, r1, block)
+}
+
+/// The read-only inputs of [`pair_forces`], one block of rows at a time.
 struct PairRows<'a> {
     ctx: ForceContext<'a>,
     p: &'a Particles,
@@ -143,29 +207,8 @@ struct PairRows<'a> {
 }
 
 impl PairRows<'_> {
-    /// Rows `r0..r1`, whose pairs are the given slices. Halves at a multiple of [`ROW_CHUNK`] rows
-    /// with `rayon::join` (no allocation; the split points do not depend on the thread count, and
-    /// nothing summed depends on them).
-    fn run(
-        &self,
-        r0: usize,
-        r1: usize,
-        hist: &mut [ContactHistory],
-        out: &mut [PairOutput],
-        total: &mut [RowTotal],
-    ) -> OverlapPeak {
-        if r1 - r0 > ROW_CHUNK {
-            let mid = r0 + (r1 - r0).div_ceil(2 * ROW_CHUNK) * ROW_CHUNK;
-            let cut = (self.row_start[mid] - self.row_start[r0]) as usize;
-            let (h0, h1) = hist.split_at_mut(cut);
-            let (o0, o1) = out.split_at_mut(cut);
-            let (t0, t1) = total.split_at_mut(mid - r0);
-            let (a, b) = rayon::join(
-                || self.run(r0, mid, h0, o0, t0),
-                || self.run(mid, r1, h1, o1, t1),
-            );
-            return OverlapPeak::max(a, b);
-        }
+    /// One block of rows `r0..r1`, whose pairs are the given slices.
+    fn block(&self, r0: usize, r1: usize, (hist, out, total): PairBlock) -> OverlapPeak {
         let base = self.row_start[r0] as usize;
         let mut peak = OverlapPeak::NONE;
         for i in r0..r1 {
@@ -285,10 +328,11 @@ pub(crate) fn wall_forces(
     if n == 0 || wl.history.is_empty() {
         return OverlapPeak::NONE;
     }
-    rows.run(0, n, &mut wl.history, &mut wl.out, &mut wl.geometry)
+    let block = (&mut wl.history[..], &mut wl.out[..], &mut wl.geometry[..]);
+    over_row_blocks(0, n, &wl.start, block, &|r0, r1, b| rows.block(r0, r1, b))
 }
 
-/// The read-only inputs of [`wall_forces`], split recursively over blocks of rows.
+/// The read-only inputs of [`wall_forces`], one block of rows at a time.
 struct WallRows<'a> {
     ctx: ForceContext<'a>,
     p: &'a Particles,
@@ -300,28 +344,8 @@ struct WallRows<'a> {
 }
 
 impl WallRows<'_> {
-    /// Rows `r0..r1`, whose candidates are the given slices. Halves at a multiple of [`ROW_CHUNK`]
-    /// rows with `rayon::join` (no allocation; the split points do not depend on the thread count).
-    fn run(
-        &self,
-        r0: usize,
-        r1: usize,
-        hist: &mut [ContactHistory],
-        out: &mut [WallOutput],
-        geom: &mut [Option<SurfacePoint>],
-    ) -> OverlapPeak {
-        if r1 - r0 > ROW_CHUNK {
-            let mid = r0 + (r1 - r0).div_ceil(2 * ROW_CHUNK) * ROW_CHUNK;
-            let cut = (self.start[mid] - self.start[r0]) as usize;
-            let (h0, h1) = hist.split_at_mut(cut);
-            let (o0, o1) = out.split_at_mut(cut);
-            let (g0, g1) = geom.split_at_mut(cut);
-            let (a, b) = rayon::join(
-                || self.run(r0, mid, h0, o0, g0),
-                || self.run(mid, r1, h1, o1, g1),
-            );
-            return OverlapPeak::max(a, b);
-        }
+    /// One block of rows `r0..r1`, whose candidates are the given slices.
+    fn block(&self, r0: usize, r1: usize, (hist, out, geom): WallBlock) -> OverlapPeak {
         let base = self.start[r0] as usize;
         let mut peak = OverlapPeak::NONE;
         for i in r0..r1 {
