@@ -732,7 +732,8 @@ fn write_outputs(c: &LoadedCampaign, o: &mut Outcome) -> Result<(), String> {
         &plot,
         &format!("{}: angle of repose against surface energy", c.def.name),
         false,
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     files.push(plot);
     o.files = files;
     Ok(())

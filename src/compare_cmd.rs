@@ -11,7 +11,7 @@ type Row = (f64, f64, f64);
 /// Reads the measured CSV: a header naming `carrier_angle_deg` or `time_s`, then `torque_nm` and
 /// `reaction_n`. Errors name the file and line.
 pub fn read_measured(path: &Path) -> Result<(bool, Vec<Row>), String> {
-    let t = crate::csv_in::Table::read(path)?;
+    let t = soilbin_log::Table::read(path).map_err(|e| e.to_string())?;
     let (x, by_angle) = match (t.column("carrier_angle_deg"), t.column("time_s")) {
         (Some(i), _) => ((i, "carrier_angle_deg"), true),
         (None, Some(i)) => ((i, "time_s"), false),
@@ -22,9 +22,12 @@ pub fn read_measured(path: &Path) -> Result<(bool, Vec<Row>), String> {
             ))
         }
     };
-    let c = t.columns(&["torque_nm", "reaction_n"])?;
+    let c = t
+        .columns(&["torque_nm", "reaction_n"])
+        .map_err(|e| e.to_string())?;
     let rows = t
-        .numbers(&[x, (c[0], "torque_nm"), (c[1], "reaction_n")])?
+        .numbers(&[x, (c[0], "torque_nm"), (c[1], "reaction_n")])
+        .map_err(|e| e.to_string())?
         .into_iter()
         .map(|r| (r[0], r[1], r[2]))
         .collect();
@@ -147,7 +150,8 @@ pub fn run(measured: &Path, log: &Path, plot: &Path) -> Result<String, String> {
         plot,
         "Driving torque: bench against theory",
         false,
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     out.push_str(&format!("plot: {}\n", plot.display()));
     Ok(out)
 }

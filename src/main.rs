@@ -4,7 +4,6 @@
 mod calibrate_cmd;
 mod checkpoint;
 mod compare_cmd;
-mod csv_in;
 mod mechanism_cmd;
 
 use clap::{Parser, Subcommand};
@@ -591,7 +590,7 @@ fn replay(
             .filter(|s| !s.is_empty())
             .collect();
         let title = format!("{t} ({})", log.display());
-        match soilbin_log::plot::plot(&of, x, &ys, path, &title) {
+        match soilbin_log::plot::plot(&of, x, &ys, path, &title).map_err(|e| e.to_string()) {
             Ok(()) => println!(
                 "plot of {t}: {} against {x} written to {}",
                 ys.join(", "),
@@ -1151,7 +1150,7 @@ fn mechanism_plots(log: &Path, curve: &[[f64; 6]], two_way: bool) -> Result<Vec<
     let mut files = vec![];
     let mut draw = |file: String, s: Vec<Series>, y: &str, title: &str| -> Result<(), String> {
         let p = dir.join(file);
-        plot_series(&s, &[], (x, y), &p, title, false)?;
+        plot_series(&s, &[], (x, y), &p, title, false).map_err(|e| e.to_string())?;
         files.push(p);
         Ok(())
     };

@@ -12,12 +12,13 @@ use std::path::{Path, PathBuf};
 
 /// Reads a soil-load CSV; errors name the file and line.
 pub fn read_soil_csv(path: &Path) -> Result<Vec<[f64; 4]>, String> {
-    let t = crate::csv_in::Table::read(path)?;
+    let t = soilbin_log::Table::read(path).map_err(|e| e.to_string())?;
     let want = ["carrier_angle_deg", "fx_n", "fy_n", "torque_nm"];
-    let idx = t.columns(&want)?;
+    let idx = t.columns(&want).map_err(|e| e.to_string())?;
     let cols: Vec<(usize, &str)> = idx.iter().copied().zip(want).collect();
     let rows: Vec<[f64; 4]> = t
-        .numbers(&cols)?
+        .numbers(&cols)
+        .map_err(|e| e.to_string())?
         .into_iter()
         .map(|r| [r[0], r[1], r[2], r[3]])
         .collect();
@@ -285,7 +286,8 @@ pub fn run(
             &out,
             &j.title,
             j.equal,
-        )?;
+        )
+        .map_err(|e| e.to_string())?;
         s.files.push(out);
     }
     Ok(s)

@@ -1,5 +1,5 @@
 //! Checkpoints (issue 4): running to 2T in one go and running to T, saving the state through the
-//! checkpoint codec, building the scene afresh, restoring and running to 2T give identical bytes —
+//! checkpoint codec (`soilbin_log::checkpoint`), building the scene afresh, restoring and running to 2T give identical bytes —
 //! with a rate factory still pouring, a rotating mesh, cohesion and contact histories in flight.
 
 mod common;
@@ -7,6 +7,7 @@ mod common;
 use common::*;
 use glam::{DQuat, DVec3};
 use soilbin_dem::*;
+use soilbin_log::checkpoint::{self, Names};
 
 fn scene() -> Simulation {
     let s = setup(
@@ -65,8 +66,9 @@ fn scene() -> Simulation {
         .unwrap()
 }
 
+/// The checkpoint payload of `sim` (the codec `soilbin run` writes to `/checkpoint`).
 fn bytes(sim: &Simulation) -> Vec<u8> {
-    bincode::serialize(&sim.state()).unwrap()
+    checkpoint::encode(&Names::default(), &sim.state()).unwrap()
 }
 
 #[test]
@@ -81,7 +83,7 @@ fn restart_gives_identical_bytes() {
     drop(first);
     let mut second = scene();
     second
-        .restore(bincode::deserialize(&saved).unwrap())
+        .restore(checkpoint::decode(&saved, &Names::default()).unwrap())
         .unwrap();
     second.run(n).unwrap();
 

@@ -2,7 +2,8 @@
 //! extension. The font (DejaVu Sans, Bitstream Vera licence, `assets/`) is built in, so plots render the
 //! same on any machine.
 
-use crate::Message;
+use crate::error::PlotError;
+use crate::reader::Message;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -21,7 +22,11 @@ fn field(v: &serde_json::Value, name: &str) -> Option<f64> {
 }
 
 /// The series (x, y_k) of `messages`; errors name a field that no message has.
-pub fn series(messages: &[Message], x: &str, ys: &[&str]) -> Result<Vec<Vec<(f64, f64)>>, String> {
+pub fn series(
+    messages: &[Message],
+    x: &str,
+    ys: &[&str],
+) -> Result<Vec<Vec<(f64, f64)>>, PlotError> {
     let values: Vec<serde_json::Value> = messages
         .iter()
         .filter_map(|m| serde_json::from_slice(&m.data).ok())
@@ -38,9 +43,11 @@ pub fn series(messages: &[Message], x: &str, ys: &[&str]) -> Result<Vec<Vec<(f64
                 .and_then(|v| v.as_object())
                 .map(|o| o.keys().cloned().collect::<Vec<_>>().join(", "))
                 .unwrap_or_default();
-            return Err(format!(
-                "no message has both `{x}` and `{y}` (fields: {known}; arrays of three as name_x, name_y, name_z)"
-            ));
+            return Err(PlotError::MissingField {
+                x: x.to_string(),
+                y: y.to_string(),
+                known,
+            });
         }
         out.push(s);
     }
@@ -54,7 +61,7 @@ pub fn plot(
     ys: &[&str],
     out: &Path,
     title: &str,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
@@ -72,18 +79,23 @@ pub fn plot(
             x,
             ys,
             title,
-        ),
+        )
+        .map_err(|reason| PlotError::Draw {
+            path: out.to_path_buf(),
+            reason,
+        }),
         "svg" => draw(
             SVGBackend::new(out, size).into_drawing_area(),
             &data,
             x,
             ys,
             title,
-        ),
-        _ => Err(format!(
-            "{}: the plot file must end in .png or .svg",
-            out.display()
-        )),
+        )
+        .map_err(|reason| PlotError::Draw {
+            path: out.to_path_buf(),
+            reason,
+        }),
+        _ => Err(PlotError::Extension(out.to_path_buf())),
     }
 }
 
@@ -105,7 +117,7 @@ pub fn plot_series(
     out: &Path,
     title: &str,
     equal: bool,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
@@ -129,18 +141,23 @@ pub fn plot_series(
             &names,
             title,
             &opts,
-        ),
+        )
+        .map_err(|reason| PlotError::Draw {
+            path: out.to_path_buf(),
+            reason,
+        }),
         "svg" => draw_with(
             SVGBackend::new(out, size).into_drawing_area(),
             &data,
             &names,
             title,
             &opts,
-        ),
-        _ => Err(format!(
-            "{}: the plot file must end in .png or .svg",
-            out.display()
-        )),
+        )
+        .map_err(|reason| PlotError::Draw {
+            path: out.to_path_buf(),
+            reason,
+        }),
+        _ => Err(PlotError::Extension(out.to_path_buf())),
     }
 }
 

@@ -1,0 +1,166 @@
+//! Reading logs back: the summary section of a finished log, and every message of chosen topics by
+//! streaming, so a truncated or damaged log is read as far as it is intact.
+
+use crate::error::{FrameError, LogError};
+use foxglove::messages::PointCloud;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// What `soilbin replay` prints first: topics and their message counts, the simulated span.
+#[derive(Debug, Clone, Default)]
+pub struct LogSummary {
+    /// (topic, schema, messages).
+    pub topics: Vec<(String, String, u64)>,
+    /// First and last log time (s).
+    pub span_s: (f64, f64),
+    /// Metadata records by name.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+/// Reads the summary section of a finished log.
+pub fn read_summary(path: &Path) -> Result<LogSummary, LogError> {
+    let err = |reason: String| LogError {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read it: {e}")))?;
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| err(format!("not a readable MCAP file: {e}")))?
+        .ok_or_else(|| err("it has no summary section (the run did not finish it)".into()))?;
+    let mut out = LogSummary::default();
+    if let Some(stats) = &summary.stats {
+        out.span_s = (
+            stats.message_start_time as f64 * 1e-9,
+            stats.message_end_time as f64 * 1e-9,
+        );
+        let mut topics: Vec<(String, String, u64)> = summary
+            .channels
+            .iter()
+            .map(|(id, ch)| {
+                (
+                    ch.topic.clone(),
+                    ch.schema
+                        .as_ref()
+                        .map(|s| s.name.clone())
+                        .unwrap_or_default(),
+                    stats.channel_message_counts.get(id).copied().unwrap_or(0),
+                )
+            })
+            .collect();
+        topics.sort();
+        out.topics = topics;
+    }
+    for idx in &summary.metadata_indexes {
+        if let Ok(m) = mcap::read::metadata(&bytes, idx) {
+            out.metadata.insert(m.name.clone(), m.metadata.clone());
+        }
+    }
+    Ok(out)
+}
+
+/// One message read back.
+#[derive(Debug, Clone)]
+pub struct Message {
+    /// Topic.
+    pub topic: String,
+    /// Schema name (empty when none).
+    pub schema: String,
+    /// Log time (s).
+    pub time_s: f64,
+    /// Payload.
+    pub data: Vec<u8>,
+}
+
+/// Messages read from a log, and where reading stopped if the file is damaged or truncated.
+#[derive(Debug, Clone, Default)]
+pub struct Messages {
+    /// The messages of the asked topics, in file order.
+    pub messages: Vec<Message>,
+    /// Messages of every topic read before the end or the damage.
+    pub read: u64,
+    /// `Some(why)` when the file ends early or is damaged: everything before it was read.
+    pub damage: Option<String>,
+}
+
+/// Reads every message of `topics` (all when empty) by streaming through the file, so a truncated or
+/// damaged log is read as far as it is intact.
+pub fn read_messages(path: &Path, topics: &[&str]) -> Result<Messages, LogError> {
+    let bytes = std::fs::read(path).map_err(|e| LogError {
+        path: path.to_path_buf(),
+        reason: format!("cannot read it: {e}"),
+    })?;
+    let mut out = Messages::default();
+    let stream = match mcap::MessageStream::new(&bytes) {
+        Ok(s) => s,
+        Err(e) => {
+            return Err(LogError {
+                path: path.to_path_buf(),
+                reason: format!("not an MCAP file: {e}"),
+            })
+        }
+    };
+    let mut last_time = 0.0;
+    for m in stream {
+        match m {
+            Ok(m) => {
+                out.read += 1;
+                last_time = m.log_time as f64 * 1e-9;
+                if topics.is_empty() || topics.contains(&m.channel.topic.as_str()) {
+                    out.messages.push(Message {
+                        topic: m.channel.topic.clone(),
+                        schema: m
+                            .channel
+                            .schema
+                            .as_ref()
+                            .map(|s| s.name.clone())
+                            .unwrap_or_default(),
+                        time_s: last_time,
+                        data: m.data.into_owned(),
+                    });
+                }
+            }
+            Err(e) => {
+                out.damage = Some(format!(
+                    "the log is damaged or truncated after {} messages (last at t = {last_time:.6} s): {e}",
+                    out.read
+                ));
+                break;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Decodes a `/particles` point cloud into (x, y, z, radius, speed, material) per point.
+pub fn decode_particles(data: &[u8]) -> Result<Vec<[f32; 6]>, FrameError> {
+    use foxglove::Decode;
+    let cloud = PointCloud::decode(data).map_err(|e| FrameError(e.to_string()))?;
+    let stride = cloud.point_stride as usize;
+    let offset = |name: &str| {
+        cloud
+            .fields
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| f.offset as usize)
+    };
+    let names = ["x", "y", "z", "radius", "speed", "material"];
+    let offs: Vec<Option<usize>> = names.iter().map(|n| offset(n)).collect();
+    if stride == 0 || offs[..3].iter().any(|o| o.is_none()) {
+        return Err(FrameError("the point cloud has no x, y, z fields".into()));
+    }
+    let n = cloud.data.len() / stride;
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut p = [0f32; 6];
+        for (k, o) in offs.iter().enumerate() {
+            if let Some(o) = o {
+                let at = i * stride + o;
+                if let Some(b) = cloud.data.get(at..at + 4) {
+                    p[k] = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+                }
+            }
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
