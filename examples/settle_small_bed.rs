@@ -59,7 +59,7 @@ fn main() {
     }
     let wall = t0.elapsed().as_secs_f64();
     let (surface, phi) = bed::bed_stats(&sim, lx, ly);
-    let floor = sim.wall_wrench(0);
+    let floor = sim.wall_wrench(soilbin_dem::WallId(0));
     let weight: f64 = (0..n).map(|i| sim.particles().mass(i) * 9.81).sum();
     println!("bed surface {:.4} m, solid fraction {:.3}", surface, phi);
     println!(

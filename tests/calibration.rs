@@ -91,7 +91,7 @@ fn reduced_campaign_brackets_and_inverts() {
     let mat = folder.join("ci-reduced-calibrated.ron");
     let text = std::fs::read_to_string(&mat).unwrap();
     let m: soilbin_scene::schema::MaterialsFile =
-        soilbin_scene::build::parse_as(&mat, &text).unwrap();
+        soilbin_scene::parse::parse_as(&mat, &text).unwrap();
     let soil = m
         .interactions
         .iter()

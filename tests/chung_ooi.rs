@@ -235,7 +235,7 @@ fn test2_sphere_on_rigid_plane_normal_elastic() {
         );
         assert!(rel(state(&sim, 0).1.z, 0.2) < 1e-5, "{name}: rebound");
         // the wall feels the opposite force
-        let _ = sim.wall_wrench(0);
+        let _ = sim.wall_wrench(WallId(0));
     }
 }
 

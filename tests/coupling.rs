@@ -37,8 +37,8 @@ fn cube(a: f64) -> Vec<[DVec3; 3]> {
 
 struct Bed {
     sim: Simulation,
-    body_wall: usize,
-    walls: usize,
+    body_wall: WallId,
+    walls: u16,
 }
 
 fn bed() -> Bed {
@@ -88,7 +88,7 @@ fn bed() -> Bed {
     sim.run((0.12 / dt) as u64).unwrap();
     Bed {
         sim,
-        body_wall: 5,
+        body_wall: WallId(5),
         walls: 6,
     }
 }
@@ -136,8 +136,11 @@ fn dropped_body_momentum_bookkeeping() {
         let mut c = Coupling::new(body, bed.body_wall, every).unwrap();
         let dt = sim.dt();
         let steps = (0.04 / dt) as usize;
-        let fixed =
-            |sim: &Simulation| -> DVec3 { (0..bed.walls).map(|k| sim.wall_wrench(k).force).sum() };
+        let fixed = |sim: &Simulation| -> DVec3 {
+            (0..bed.walls)
+                .map(|k| sim.wall_wrench(WallId(k)).force)
+                .sum()
+        };
         let m_p = total_mass(sim);
         let p0_particles = particle_momentum(sim);
         // particle-side force at the current state: −(all wall forces) + gravity

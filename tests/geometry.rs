@@ -52,8 +52,8 @@ fn record(sim: &mut Simulation, steps: usize) -> (Vec<DVec3>, std::collections::
     let mut touched = std::collections::BTreeSet::new();
     for _ in 0..steps {
         sim.step().unwrap();
-        f.push(sim.wall_wrench(0).force);
-        if let Some(per) = sim.wall_feature_forces(0) {
+        f.push(sim.wall_wrench(WallId(0)).force);
+        if let Some(per) = sim.wall_feature_forces(WallId(0)) {
             touched.extend(
                 per.iter()
                     .enumerate()
@@ -261,10 +261,10 @@ fn convex_ridge_has_no_force_spike() {
     for _ in 0..steps {
         on_mesh.step().unwrap();
         on_ledge.step().unwrap();
-        fm.push(on_mesh.wall_wrench(0).force);
-        fl.push(on_ledge.wall_wrench(0).force);
+        fm.push(on_mesh.wall_wrench(WallId(0)).force);
+        fl.push(on_ledge.wall_wrench(WallId(0)).force);
         let x = on_ledge.particles().position[0];
-        if x.x > 0.0 && x.z > 0.0 && on_ledge.wall_wrench(0).force != DVec3::ZERO {
+        if x.x > 0.0 && x.z > 0.0 && on_ledge.wall_wrench(WallId(0)).force != DVec3::ZERO {
             over_ridge += 1;
         }
         assert!(
@@ -376,7 +376,7 @@ fn translating_mesh_restitution_in_mesh_frame() {
         let mut touched = false;
         for _ in 0..200_000 {
             sim.step().unwrap();
-            let f = sim.wall_wrench(0).force;
+            let f = sim.wall_wrench(WallId(0)).force;
             if f != DVec3::ZERO {
                 touched = true;
             } else if touched {
@@ -481,7 +481,7 @@ fn rotating_drum_torque_balances_the_charge() {
     for _ in 0..window {
         sim.step().unwrap();
         for k in 0..3 {
-            drive += sim.wall_wrench(k).about(axis_point).torque.y;
+            drive += sim.wall_wrench(WallId(k)).about(axis_point).torque.y;
         }
         let p = sim.particles();
         let g = DVec3::new(0.0, 0.0, -9.81);
@@ -626,7 +626,7 @@ fn rate_factory_and_driven_wall_seam() {
     assert!((mass_now - st.mass).abs() < 1e-12);
     // the driven plate takes a state; a prescribed wall refuses one
     sim.set_wall_state(
-        1,
+        WallId(1),
         Pose::from_translation(DVec3::new(0.0, 0.0, 0.021)),
         DVec3::new(0.0, 0.0, 0.1),
         DVec3::ZERO,
@@ -642,7 +642,7 @@ fn rate_factory_and_driven_wall_seam() {
         .build()
         .unwrap();
     let err = spun
-        .set_wall_state(0, Pose::IDENTITY, DVec3::ZERO, DVec3::ZERO)
+        .set_wall_state(WallId(0), Pose::IDENTITY, DVec3::ZERO, DVec3::ZERO)
         .unwrap_err();
     assert!(err.to_string().contains("prescribed motion"), "{err}");
 }
@@ -683,7 +683,7 @@ fn standard_rolling_torque_reacts_on_the_wall() {
     let moment = |sim: &Simulation| {
         let p = sim.particles();
         let g = DVec3::new(0.0, 0.0, -9.81) / p.inv_mass[0];
-        -sim.wall_wrench(0).about(c).torque + (p.position[0] - c).cross(g)
+        -sim.wall_wrench(WallId(0)).about(c).torque + (p.position[0] - c).cross(g)
     };
     let mut before = moment(&sim);
     let steps = (0.05 / dt) as usize;

@@ -153,7 +153,7 @@ fn resting_overlap_matches_hertz() {
     let d_eq = (3.0 * mass * G / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
     let d = r - state(&sim, 0).0.z;
     assert!(rel(d, d_eq) < 1e-6, "δ {d:e} vs {d_eq:e}");
-    let w = sim.wall_wrench(0);
+    let w = sim.wall_wrench(WallId(0));
     assert!(
         rel(-w.force.z, mass * G) < 1e-9,
         "wall carries the weight: {}",

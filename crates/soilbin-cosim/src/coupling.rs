@@ -15,9 +15,11 @@
 //! particle–wall forces). The first exchange has only the set-up wrench at t_0 and gives it the
 //! whole first interval.
 
-use crate::{MechanismFrame, SoilResistance};
+use crate::arm::SoilResistance;
+use crate::error::CosimError;
+use crate::frame::MechanismFrame;
 use glam::{DQuat, DVec3};
-use soilbin_dem::{Pose, Simulation, Wrench};
+use soilbin_dem::{Pose, Simulation, WallId, Wrench};
 use soilbin_mech::{ArmLoad, MultibodyMechanism, MultibodyState};
 
 /// A rapier-side body whose DEM wall it moves.
@@ -26,7 +28,7 @@ pub trait RigidSide {
     /// velocity, after the last advance.
     fn wall_state(&self) -> (Pose, DVec3, DVec3);
     /// Advances by `dt` under the particles' mean `wrench` over it (world frame).
-    fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), String>;
+    fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), CosimError>;
 }
 
 /// The exchange between the DEM and a [`RigidSide`] body.
@@ -34,7 +36,7 @@ pub struct Coupling<B: RigidSide> {
     /// The rapier side.
     pub body: B,
     /// The DEM wall it moves.
-    pub wall: usize,
+    pub wall: WallId,
     every: u32,
     pending: u32,
     sum_force: DVec3,
@@ -48,9 +50,9 @@ pub struct Coupling<B: RigidSide> {
 
 impl<B: RigidSide> Coupling<B> {
     /// Couples `body` to wall `wall`, exchanging every `every` DEM steps (≥ 1).
-    pub fn new(body: B, wall: usize, every: u32) -> Result<Self, String> {
+    pub fn new(body: B, wall: WallId, every: u32) -> Result<Self, CosimError> {
         if every == 0 {
-            return Err("the exchange interval must be at least one DEM step".into());
+            return Err(CosimError::ZeroInterval);
         }
         let s = body.wall_state();
         Ok(Coupling {
@@ -81,7 +83,7 @@ impl<B: RigidSide> Coupling<B> {
 
     /// Call before every DEM step: takes the particles' wrench of the last evaluation, exchanges when
     /// due, and puts the wall where the body is at the end of the coming DEM step.
-    pub fn before_step(&mut self, sim: &mut Simulation) -> Result<(), String> {
+    pub fn before_step(&mut self, sim: &mut Simulation) -> Result<(), CosimError> {
         let dt = sim.dt();
         let w = sim.wall_wrench(self.wall).about(self.point);
         self.sum_force += w.force;
@@ -119,8 +121,8 @@ impl<B: RigidSide> Coupling<B> {
                 a.translation.lerp(b.translation, s),
             )
         };
-        sim.set_wall_state(self.wall, pose, self.to.1, self.to.2)
-            .map_err(|e| e.to_string())
+        sim.set_wall_state(self.wall, pose, self.to.1, self.to.2)?;
+        Ok(())
     }
 }
 
@@ -166,12 +168,10 @@ impl RigidSide for TwoWayArm {
         )
     }
 
-    fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), String> {
+    fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), CosimError> {
         let own = self.multibody.options().dt;
         if ((dt - own) / own).abs() > 1e-9 {
-            return Err(format!(
-                "the multibody steps {own} s but the exchange interval is {dt} s"
-            ));
+            return Err(CosimError::StepMismatch { own, interval: dt });
         }
         let b = self.world_point(self.multibody.arm_motion().0);
         let w = wrench.about(b);
@@ -184,10 +184,9 @@ impl RigidSide for TwoWayArm {
         self.multibody.advance();
         let (b, arm_angle, ..) = self.multibody.arm_motion();
         if !(b.is_finite() && arm_angle.is_finite()) {
-            return Err(format!(
-                "the mechanism went unstable at t = {:.6} s (arm pose not finite)",
-                self.multibody.state().time
-            ));
+            return Err(CosimError::MechanismUnstable {
+                time: self.multibody.state().time,
+            });
         }
         Ok(())
     }
@@ -212,12 +211,10 @@ impl FreeBody {
         velocity: DVec3,
         angular_velocity: DVec3,
         gravity: DVec3,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, CosimError> {
         use rapier3d_f64::prelude::*;
         if !(mass > 0.0 && mass.is_finite()) || inertia.min_element() <= 0.0 {
-            return Err(format!(
-                "a free body needs a positive mass and inertias, found {mass} kg, {inertia} kg·m²"
-            ));
+            return Err(CosimError::FreeBodyMass { mass, inertia });
         }
         let mut world = PhysicsWorld {
             gravity,
@@ -265,7 +262,7 @@ impl RigidSide for FreeBody {
         )
     }
 
-    fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), String> {
+    fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), CosimError> {
         self.world.integration_parameters.dt = dt;
         let rb = &mut self.world.bodies[self.handle];
         let c = rb.center_of_mass();
@@ -277,7 +274,7 @@ impl RigidSide for FreeBody {
         self.world.step();
         let rb = &self.world.bodies[self.handle];
         if !rb.translation().is_finite() {
-            return Err("the free body went unstable (pose not finite)".into());
+            return Err(CosimError::FreeBodyUnstable);
         }
         Ok(())
     }

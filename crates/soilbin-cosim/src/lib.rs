@@ -1,195 +1,56 @@
-//! # soilbin-cosim — the mechanism in the soil
+//! # soilbin-cosim — the mechanism in the soil, and runs
 //!
-//! The mechanism's plane in the world, the arm moved through the particles, and the soil's resistance
-//! on it in the mechanism's axes. This slice is the kinematic coupling: the arm follows the analytic
-//! kinematics of the gear train exactly (the carrier at constant speed) and the particles' wrench on it
-//! is recorded and fed to the kineto-static solver. The two-way coupling ([`coupling`]) puts the arm
-//! on the rapier multibody instead: the particles' wrench loads it, its pose moves the arm's mesh.
+//! A run as a library object ([`run`]): the engine, what drives the arm ([`drive`]: nothing, the
+//! analytic kinematics, or the rapier multibody loaded by the particles through [`coupling`]), the
+//! records that fall due and the [`sink`] they go to, checkpoints and a stop flag. The mechanism's
+//! plane in the world ([`frame`]), the arm moved through the particles and the soil's resistance on it
+//! in the mechanism's axes ([`arm`]). The angle-of-repose measurement ([`repose`]) and the funnel
+//! trial with the spec's stopping rule ([`trial`]). No file formats: a sink decides what a record
+//! becomes.
+//!
+//! ```
+//! use glam::DVec3;
+//! use soilbin_cosim::{MemorySink, NoArm, OutputPlan, Run};
+//! use soilbin_dem::*;
+//! let mut mats = MaterialSet::new();
+//! let soil = mats.add("soil", Material::from_shear(2650.0, 1.0e7, 0.3)?)?;
+//! mats.set_interaction(soil, soil, Interaction { restitution: 0.5, static_friction: 0.5,
+//!     rolling_friction: 0.1, surface_energy: 0.0 })?;
+//! let sim = SimulationBuilder::new(mats)
+//!     .gravity(DVec3::new(0.0, 0.0, -9.81))
+//!     .wall(Wall::fixed("floor", Plane::new(DVec3::ZERO, DVec3::Z), soil))
+//!     .particle(ParticleSpec::at_rest(soil, 2.5e-3, DVec3::new(0.0, 0.0, 3e-3)))
+//!     .build()?;
+//! let plan = OutputPlan { end: 0.01, series_every: Some(1e-3), frame_every: 5e-3, ..Default::default() };
+//! let mut run = Run::new(sim, Box::new(NoArm), MemorySink::default(), plan);
+//! run.run_to_end(&mut |_| {}).unwrap();
+//! let (done, last_records) = run.finish();
+//! assert!(last_records.is_ok());
+//! let times: Vec<f64> = done.sink.diagnostics.iter().map(|d| d.time).collect();
+//! assert_eq!(times[0], 0.0);                          // the state it starts from
+//! assert!(times.windows(2).all(|w| w[1] - w[0] < 1.1e-3)); // every millisecond, to the step
+//! assert_eq!(times.last(), Some(&done.report.time));   // and the state it ends in
+//! assert_eq!(done.sink.checkpoints, vec![done.report.time]); // one checkpoint: the final one
+//! # Ok::<(), DemError>(())
+//! ```
 
 #![warn(missing_docs)]
 
-pub mod calibration;
+pub mod arm;
 pub mod coupling;
+pub mod drive;
+pub mod error;
+pub mod frame;
 pub mod repose;
+pub mod run;
+pub mod sink;
+pub mod trial;
 
-use glam::{DMat3, DQuat, DVec3};
-use soilbin_dem::{Pose, Wrench};
-use soilbin_mech::{GearTrain, TrainState};
-
-/// The mechanism plane in the world: origin O, in-plane x and up, and the carrier axis, right-handed
-/// (e_x × e_up = e_axis).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MechanismFrame {
-    /// O, the sun / carrier centre (m).
-    pub origin: DVec3,
-    /// In-plane horizontal unit vector (the mechanism's x).
-    pub e_x: DVec3,
-    /// In-plane up unit vector (the mechanism's y).
-    pub e_up: DVec3,
-    /// Carrier axis (the mechanism's z); counter-clockwise about it is positive.
-    pub e_axis: DVec3,
-}
-
-impl MechanismFrame {
-    /// The frame from O, the carrier axis and the world's up (−gravity); the axis must be horizontal.
-    pub fn new(origin: DVec3, axis: DVec3, up: DVec3) -> Result<Self, String> {
-        let (a, u) = (axis.normalize_or_zero(), up.normalize_or_zero());
-        if a == DVec3::ZERO || u == DVec3::ZERO {
-            return Err("the carrier axis and the up direction must be non-zero".into());
-        }
-        if a.dot(u).abs() > 1e-9 {
-            return Err(format!(
-                "the carrier axis must be horizontal (perpendicular to up); it makes {:.3}° with it",
-                a.dot(u).clamp(-1.0, 1.0).acos().to_degrees()
-            ));
-        }
-        Ok(MechanismFrame {
-            origin,
-            e_x: u.cross(a),
-            e_up: u,
-            e_axis: a,
-        })
-    }
-    /// A plane point to the world.
-    pub fn point(&self, p: [f64; 2]) -> DVec3 {
-        self.origin + p[0] * self.e_x + p[1] * self.e_up
-    }
-    /// A plane vector to the world.
-    pub fn vector(&self, v: [f64; 2]) -> DVec3 {
-        v[0] * self.e_x + v[1] * self.e_up
-    }
-    /// The rotation taking mechanism axes to world axes.
-    pub fn rotation(&self) -> DQuat {
-        DQuat::from_mat3(&DMat3::from_cols(self.e_x, self.e_up, self.e_axis))
-    }
-    /// A world vector in mechanism axes (x, y, z = along the axis).
-    pub fn to_plane(&self, v: DVec3) -> [f64; 3] {
-        [v.dot(self.e_x), v.dot(self.e_up), v.dot(self.e_axis)]
-    }
-
-    /// The soil's resistance from the particles' wrench on the arm, with B at `b` (world) and the
-    /// carrier at angle `carrier` (rad).
-    pub fn soil_resistance(&self, wrench: &Wrench, b: DVec3, carrier: f64) -> SoilResistance {
-        let w = wrench.about(b);
-        SoilResistance {
-            carrier_angle_deg: carrier.to_degrees().rem_euclid(360.0),
-            force: self.to_plane(w.force),
-            torque_about_b: w.torque.dot(self.e_axis),
-        }
-    }
-}
-
-/// The arm moved by the analytic kinematics at a constant carrier speed.
-#[derive(Debug, Clone)]
-pub struct KinematicArm {
-    /// The gear train.
-    pub train: GearTrain,
-    /// Its plane in the world.
-    pub frame: MechanismFrame,
-    /// Carrier speed ω (rad/s, counter-clockwise about the axis positive).
-    pub omega: f64,
-    /// Carrier angle at `start_time` (rad).
-    pub start_angle: f64,
-    /// The time the carrier is at `start_angle`: the run's start (0, or a restart's time) (s).
-    pub start_time: f64,
-}
-
-/// The arm's rigid state for a DEM wall: pose (arm frame: origin B, x towards the tip, z along the
-/// carrier axis), velocity of B and angular velocity.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ArmState {
-    /// Carrier angle (rad).
-    pub carrier: f64,
-    /// Pose of the arm frame in the world.
-    pub pose: Pose,
-    /// Velocity of B (m/s).
-    pub velocity: DVec3,
-    /// Angular velocity (rad/s).
-    pub angular_velocity: DVec3,
-    /// The train's state at this angle.
-    pub train: TrainState,
-}
-
-/// `/soil_resistance`: the particles' action on the arm in the mechanism's axes.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SoilResistance {
-    /// Carrier angle (deg, in [0, 360)).
-    pub carrier_angle_deg: f64,
-    /// Force along the mechanism's x, y (up) and z (carrier axis) (N).
-    pub force: [f64; 3],
-    /// Moment about the planet axis B, counter-clockwise positive (N·m).
-    pub torque_about_b: f64,
-}
-
-impl KinematicArm {
-    /// Carrier angle at time t.
-    pub fn carrier_angle(&self, t: f64) -> f64 {
-        self.start_angle + self.omega * (t - self.start_time)
-    }
-
-    /// The arm at time t.
-    pub fn state(&self, t: f64) -> ArmState {
-        let phi = self.carrier_angle(t);
-        let s = self.train.state(phi);
-        let f = &self.frame;
-        let rotation = (f.rotation() * DQuat::from_rotation_z(s.arm)).normalize();
-        let translation = f.point(s.b);
-        let db = [-s.b[1], s.b[0]]; // dB/dφ = e_z × B
-        ArmState {
-            carrier: phi,
-            pose: Pose::new(rotation, translation),
-            velocity: self.omega * f.vector(db),
-            angular_velocity: self.omega * (1.0 - s.i13) * f.e_axis,
-            train: s,
-        }
-    }
-
-    /// The tip in the world at time t (m).
-    pub fn tip(&self, t: f64) -> DVec3 {
-        let s = self.train.state(self.carrier_angle(t));
-        self.frame.point(s.tip)
-    }
-
-    /// The soil's resistance from the particles' wrench on the arm wall at time t.
-    pub fn soil_resistance(&self, wrench: &Wrench, t: f64) -> SoilResistance {
-        let st = self.state(t);
-        self.frame
-            .soil_resistance(wrench, st.pose.translation, st.carrier)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use soilbin_mech::TrainParams;
-
-    #[test]
-    fn arm_pose_puts_the_mesh_tip_on_the_analytic_tip() {
-        let frame =
-            MechanismFrame::new(DVec3::new(0.25, 0.05, 0.4356), DVec3::Y, DVec3::Z).unwrap();
-        assert!((frame.e_x - DVec3::NEG_X).length() < 1e-15, "z × y = −x");
-        let arm = KinematicArm {
-            train: GearTrain::new(TrainParams::reference()).unwrap(),
-            frame,
-            omega: 240.0 * std::f64::consts::TAU / 60.0,
-            start_angle: 200f64.to_radians(),
-            start_time: 0.0,
-        };
-        for t in [0.0, 0.01, 0.037, 0.08] {
-            let s = arm.state(t);
-            let tip_from_pose =
-                s.pose
-                    .transform_point(DVec3::new(arm.train.params.arm_length, 0.0, 0.0));
-            assert!((tip_from_pose - arm.tip(t)).length() < 1e-14);
-            // the pose's velocity field gives the tip's velocity
-            let v_tip = s.velocity + s.angular_velocity.cross(tip_from_pose - s.pose.translation);
-            let h = 1e-7;
-            let fd = (arm.tip(t + h) - arm.tip(t - h)) / (2.0 * h);
-            assert!(
-                (v_tip - fd).length() < 1e-6 * fd.length(),
-                "{v_tip} vs {fd}"
-            );
-        }
-        assert!(MechanismFrame::new(DVec3::ZERO, DVec3::new(0.0, 1.0, 1.0), DVec3::Z).is_err());
-    }
-}
+pub use arm::{ArmState, KinematicArm, SoilResistance};
+pub use drive::{ArmDrive, KinematicDrive, NoArm, TwoWayDrive};
+pub use error::{CosimError, DriveError, RunError, SinkError};
+pub use frame::MechanismFrame;
+pub use run::{
+    Extremes, Finished, OutputPlan, Progress, ResistancePeaks, Run, RunReport, StopFlag,
+};
+pub use sink::{DiagnosticsSample, MemorySink, ProbeSample, Sink};

@@ -97,11 +97,103 @@ pub struct Repose {
     pub spread_deg: (Option<f64>, Option<f64>),
 }
 
+/// Why a heap cannot be measured.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReposeError {
+    /// The frame is empty.
+    #[error("no particles to measure")]
+    NoParticles,
+    /// Too few particles form the heap.
+    #[error("only {0} heap particles (slow, on the plate, touching): nothing to measure")]
+    TooFewHeapParticles(usize),
+    /// No view gave a line; each view's reason.
+    #[error("every view was rejected ({0})")]
+    EveryViewRejected(String),
+}
+
 /// Measures the heap.
-pub fn measure(spheres: &[Sphere], o: &ReposeOptions) -> Result<Repose, String> {
+pub fn measure(spheres: &[Sphere], o: &ReposeOptions) -> Result<Repose, ReposeError> {
     if spheres.is_empty() {
-        return Err("no particles to measure".into());
+        return Err(ReposeError::NoParticles);
     }
+    let (heap, plate_z, r_mean) = heap_particles(spheres, o)?;
+    // 2. axis through the highest particles
+    let mut tops: Vec<&Sphere> = heap.clone();
+    tops.sort_by(|a, b| (b.position.z + b.radius).total_cmp(&(a.position.z + a.radius)));
+    let n_top = (heap.len() / 100).max(3);
+    let ax = tops[..n_top].iter().map(|s| s.position.x).sum::<f64>() / n_top as f64;
+    let ay = tops[..n_top].iter().map(|s| s.position.y).sum::<f64>() / n_top as f64;
+    let height = tops[0].position.z + tops[0].radius - plate_z;
+    let bin = o.bin_diameters * 2.0 * r_mean;
+    let fit = |name: String, pts: &mut dyn Iterator<Item = (f64, f64)>| {
+        fit_profile(name, pts, bin, height, o)
+    };
+    let top_h = |s: &Sphere| s.position.z + s.radius - plate_z;
+    let views = vec![
+        fit(
+            "+x".into(),
+            &mut heap.iter().map(|s| (s.position.x - ax, top_h(s))),
+        ),
+        fit(
+            "-x".into(),
+            &mut heap.iter().map(|s| (ax - s.position.x, top_h(s))),
+        ),
+        fit(
+            "+y".into(),
+            &mut heap.iter().map(|s| (s.position.y - ay, top_h(s))),
+        ),
+        fit(
+            "-y".into(),
+            &mut heap.iter().map(|s| (ay - s.position.y, top_h(s))),
+        ),
+    ];
+    let ns = o.sectors.max(1);
+    let sectors = (0..ns)
+        .map(|k| {
+            let (a0, a1) = (TAU * k as f64 / ns as f64, TAU * (k + 1) as f64 / ns as f64);
+            fit(
+                format!("sector {k}"),
+                &mut heap.iter().filter_map(|s| {
+                    let (dx, dy) = (s.position.x - ax, s.position.y - ay);
+                    let a = dy.atan2(dx).rem_euclid(TAU);
+                    (a >= a0 && a < a1).then(|| (dx.hypot(dy), top_h(s)))
+                }),
+            )
+        })
+        .collect();
+    let ok: Vec<f64> = views.iter().filter_map(|v| v.angle_deg).collect();
+    if ok.is_empty() {
+        let why: Vec<String> = views
+            .iter()
+            .map(|v| format!("{}: {}", v.name, v.rejected.clone().unwrap_or_default()))
+            .collect();
+        return Err(ReposeError::EveryViewRejected(why.join("; ")));
+    }
+    let mean = ok.iter().sum::<f64>() / ok.len() as f64;
+    let sd = if ok.len() > 1 {
+        (ok.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (ok.len() - 1) as f64).sqrt()
+    } else {
+        0.0
+    };
+    let pair = |a: &Profile, b: &Profile| Some((a.angle_deg? - b.angle_deg?).abs());
+    Ok(Repose {
+        axis: (ax, ay),
+        height,
+        particles: heap.len(),
+        spread_deg: (pair(&views[0], &views[1]), pair(&views[2], &views[3])),
+        views,
+        sectors,
+        mean_deg: mean,
+        sd_deg: sd,
+    })
+}
+
+/// The heap's particles (slow, on the plate, inside its radius, touching something), the plate
+/// height and the mean radius of every sphere.
+fn heap_particles<'a>(
+    spheres: &'a [Sphere],
+    o: &ReposeOptions,
+) -> Result<(Vec<&'a Sphere>, f64, f64), ReposeError> {
     let plate_z = o.plate_z.unwrap_or_else(|| {
         spheres
             .iter()
@@ -157,143 +249,84 @@ pub fn measure(spheres: &[Sphere], o: &ReposeOptions) -> Result<Repose, String> 
         .map(|i| candidates[i])
         .collect();
     if heap.len() < 10 {
-        return Err(format!(
-            "only {} heap particles (slow, on the plate, touching): nothing to measure",
-            heap.len()
-        ));
+        return Err(ReposeError::TooFewHeapParticles(heap.len()));
     }
-    // 2. axis through the highest particles
-    let mut tops: Vec<&Sphere> = heap.clone();
-    tops.sort_by(|a, b| (b.position.z + b.radius).total_cmp(&(a.position.z + a.radius)));
-    let n_top = (heap.len() / 100).max(3);
-    let ax = tops[..n_top].iter().map(|s| s.position.x).sum::<f64>() / n_top as f64;
-    let ay = tops[..n_top].iter().map(|s| s.position.y).sum::<f64>() / n_top as f64;
-    let height = tops[0].position.z + tops[0].radius - plate_z;
-    let bin = o.bin_diameters * 2.0 * r_mean;
-    let fit = |name: String, pts: &mut dyn Iterator<Item = (f64, f64)>| -> Profile {
-        // (radial position, top height) per particle
-        // ordered: the fit sums in the same order every time (bit-reproducible angles)
-        let mut bins: BTreeMap<i64, (usize, f64, f64)> = BTreeMap::new();
-        for (r, top) in pts {
-            if r < 0.0 {
-                continue;
-            }
-            let e = bins
-                .entry((r / bin).floor() as i64)
-                .or_insert((0, f64::NEG_INFINITY, 0.0));
-            e.0 += 1;
-            if top > e.1 {
-                e.1 = top;
-                e.2 = r;
-            }
+    Ok((heap, plate_z, r_mean))
+}
+
+/// Fits one profile: (radial position, top height) per particle, binned by `bin` (m), the line
+/// through the bins in the height band of `height`.
+fn fit_profile(
+    name: String,
+    pts: &mut dyn Iterator<Item = (f64, f64)>,
+    bin: f64,
+    height: f64,
+    o: &ReposeOptions,
+) -> Profile {
+    // (radial position, top height) per particle
+    // ordered: the fit sums in the same order every time (bit-reproducible angles)
+    let mut bins: BTreeMap<i64, (usize, f64, f64)> = BTreeMap::new();
+    for (r, top) in pts {
+        if r < 0.0 {
+            continue;
         }
-        let (lo, hi) = (o.band.0 * height, o.band.1 * height);
-        let used: Vec<(f64, f64)> = bins
-            .values()
-            .filter(|b| b.0 >= 3 && b.1 >= lo && b.1 <= hi)
-            .map(|b| (b.2, b.1))
-            .collect();
-        let n = used.len();
-        if n < o.min_bins {
-            return Profile {
-                name,
-                angle_deg: None,
-                bins: n,
-                r2: 0.0,
-                rejected: Some(format!(
-                    "{n} bins in the 20–80 % height band, fewer than {}",
-                    o.min_bins
-                )),
-            };
+        let e = bins
+            .entry((r / bin).floor() as i64)
+            .or_insert((0, f64::NEG_INFINITY, 0.0));
+        e.0 += 1;
+        if top > e.1 {
+            e.1 = top;
+            e.2 = r;
         }
-        let nf = n as f64;
-        let (mx, my) = (
-            used.iter().map(|p| p.0).sum::<f64>() / nf,
-            used.iter().map(|p| p.1).sum::<f64>() / nf,
-        );
-        let sxy: f64 = used.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-        let sxx: f64 = used.iter().map(|p| (p.0 - mx).powi(2)).sum();
-        let syy: f64 = used.iter().map(|p| (p.1 - my).powi(2)).sum();
-        let slope = sxy / sxx;
-        let r2 = if syy > 0.0 {
-            sxy * sxy / (sxx * syy)
-        } else {
-            0.0
-        };
-        let angle = (-slope).atan().to_degrees();
-        let rejected = if r2 < o.min_r2 {
-            Some(format!("R² = {r2:.3} below {}", o.min_r2))
-        } else if slope >= 0.0 {
-            Some("the surface does not fall away from the axis".into())
-        } else {
-            None
-        };
-        Profile {
-            name,
-            angle_deg: rejected.is_none().then_some(angle),
-            bins: n,
-            r2,
-            rejected,
-        }
-    };
-    let top_h = |s: &Sphere| s.position.z + s.radius - plate_z;
-    let views = vec![
-        fit(
-            "+x".into(),
-            &mut heap.iter().map(|s| (s.position.x - ax, top_h(s))),
-        ),
-        fit(
-            "-x".into(),
-            &mut heap.iter().map(|s| (ax - s.position.x, top_h(s))),
-        ),
-        fit(
-            "+y".into(),
-            &mut heap.iter().map(|s| (s.position.y - ay, top_h(s))),
-        ),
-        fit(
-            "-y".into(),
-            &mut heap.iter().map(|s| (ay - s.position.y, top_h(s))),
-        ),
-    ];
-    let ns = o.sectors.max(1);
-    let sectors = (0..ns)
-        .map(|k| {
-            let (a0, a1) = (TAU * k as f64 / ns as f64, TAU * (k + 1) as f64 / ns as f64);
-            fit(
-                format!("sector {k}"),
-                &mut heap.iter().filter_map(|s| {
-                    let (dx, dy) = (s.position.x - ax, s.position.y - ay);
-                    let a = dy.atan2(dx).rem_euclid(TAU);
-                    (a >= a0 && a < a1).then(|| (dx.hypot(dy), top_h(s)))
-                }),
-            )
-        })
+    }
+    let (lo, hi) = (o.band.0 * height, o.band.1 * height);
+    let used: Vec<(f64, f64)> = bins
+        .values()
+        .filter(|b| b.0 >= 3 && b.1 >= lo && b.1 <= hi)
+        .map(|b| (b.2, b.1))
         .collect();
-    let ok: Vec<f64> = views.iter().filter_map(|v| v.angle_deg).collect();
-    if ok.is_empty() {
-        let why: Vec<String> = views
-            .iter()
-            .map(|v| format!("{}: {}", v.name, v.rejected.clone().unwrap_or_default()))
-            .collect();
-        return Err(format!("every view was rejected ({})", why.join("; ")));
+    let n = used.len();
+    if n < o.min_bins {
+        return Profile {
+            name,
+            angle_deg: None,
+            bins: n,
+            r2: 0.0,
+            rejected: Some(format!(
+                "{n} bins in the 20–80 % height band, fewer than {}",
+                o.min_bins
+            )),
+        };
     }
-    let mean = ok.iter().sum::<f64>() / ok.len() as f64;
-    let sd = if ok.len() > 1 {
-        (ok.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (ok.len() - 1) as f64).sqrt()
+    let nf = n as f64;
+    let (mx, my) = (
+        used.iter().map(|p| p.0).sum::<f64>() / nf,
+        used.iter().map(|p| p.1).sum::<f64>() / nf,
+    );
+    let sxy: f64 = used.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = used.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let syy: f64 = used.iter().map(|p| (p.1 - my).powi(2)).sum();
+    let slope = sxy / sxx;
+    let r2 = if syy > 0.0 {
+        sxy * sxy / (sxx * syy)
     } else {
         0.0
     };
-    let pair = |a: &Profile, b: &Profile| Some((a.angle_deg? - b.angle_deg?).abs());
-    Ok(Repose {
-        axis: (ax, ay),
-        height,
-        particles: heap.len(),
-        spread_deg: (pair(&views[0], &views[1]), pair(&views[2], &views[3])),
-        views,
-        sectors,
-        mean_deg: mean,
-        sd_deg: sd,
-    })
+    let angle = (-slope).atan().to_degrees();
+    let rejected = if r2 < o.min_r2 {
+        Some(format!("R² = {r2:.3} below {}", o.min_r2))
+    } else if slope >= 0.0 {
+        Some("the surface does not fall away from the axis".into())
+    } else {
+        None
+    };
+    Profile {
+        name,
+        angle_deg: rejected.is_none().then_some(angle),
+        bins: n,
+        r2,
+        rejected,
+    }
 }
 
 /// A synthetic heap for tests: a cone of slope `angle_deg` and base radius `base` on the plane z = 0,

@@ -5,7 +5,10 @@ use std::fmt;
 /// An error from building or stepping a DEM model.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DemError {
-    /// A material or interaction parameter is physically impossible.
+    /// A material or interaction value outside its physical range; the field is named as scene
+    /// files name it, so a file reader can point at it.
+    Parameter(ParameterError),
+    /// A parameter of another object (factory, wall, law) is physically impossible.
     InvalidParameter {
         /// What the parameter is (e.g. `material 0 poisson`).
         what: String,
@@ -52,6 +55,33 @@ pub enum DemError {
         /// Why.
         reason: String,
     },
+}
+
+/// A material or interaction value outside its physical range. The rule lives once, here in the
+/// engine; readers of files map `field` onto their own paths.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterError {
+    /// Whose value it is: `material "soil"`, `interaction ("soil", "steel")`.
+    pub owner: String,
+    /// The field, as scene files name it (`poisson`, `restitution`).
+    pub field: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// What is expected, with its unit (`a Poisson's ratio in (−1, 0.5)`).
+    pub expected: &'static str,
+}
+
+impl ParameterError {
+    /// "expected …, found …", without the owner (for a reader that points at the field itself).
+    pub fn expectation(&self) -> String {
+        format!("expected {}, found {}", self.expected, self.value)
+    }
+}
+
+impl fmt::Display for ParameterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} {}: {}", self.owner, self.field, self.expectation())
+    }
 }
 
 /// Diagnosis of an unstable run.
@@ -114,6 +144,10 @@ impl DemError {
     /// The same error with its parameter named inside `owner` (`factory 'bed': mass`).
     pub fn within(self, owner: &str) -> Self {
         match self {
+            DemError::Parameter(mut p) => {
+                p.owner = format!("{owner}: {}", p.owner);
+                DemError::Parameter(p)
+            }
             DemError::InvalidParameter {
                 what,
                 value,
@@ -131,6 +165,7 @@ impl DemError {
 impl fmt::Display for DemError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            DemError::Parameter(p) => write!(f, "{p}"),
             DemError::InvalidParameter {
                 what,
                 value,

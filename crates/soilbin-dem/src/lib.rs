@@ -50,10 +50,10 @@ pub mod timestep;
 pub mod wall;
 
 pub use contact::{
-    ContactHistory, ContactLaw, FrictionCap, JkrLifecycle, RollingModel, SlipSpring,
+    ContactHistory, ContactLaw, FrictionCap, JkrLifecycle, NormalModel, RollingModel, SlipSpring,
     TangentialModel,
 };
-pub use error::{DemError, DemResult, Instability, InstabilityCause};
+pub use error::{DemError, DemResult, Instability, InstabilityCause, ParameterError};
 pub use factory::{Amount, Factory, FactoryState, RadiusDistribution, Region, Rng, Schedule};
 pub use material::{Interaction, Material, MaterialId, MaterialSet, PairParams};
 pub use particles::{ParticleSpec, Particles};
@@ -61,5 +61,5 @@ pub use sim::{Diagnostics, Model, SimState, Simulation, SimulationBuilder, Stage
 pub use timestep::{TimeStep, TimeStepInfo};
 pub use wall::{
     BoxInner, Cylinder, Disc, Funnel, Location, MeshReport, Motion, Plane, Pose, PrescribedMotion,
-    SurfacePoint, TriangleMesh, Wall, WallShape, Wrench,
+    SurfacePoint, TriangleMesh, Wall, WallId, WallShape, Wrench,
 };

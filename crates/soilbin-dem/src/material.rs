@@ -8,7 +8,9 @@
 //! Walls mix exactly like particles: a wall has its own material (a rigid wall has E = ∞).
 //! Radius and mass mixing (R*, m*) depend on the pair and are done in the contact kernel.
 
-use crate::error::{DemError, DemResult};
+use crate::contact::jkr::JkrConstants;
+use crate::contact::NormalModel;
+use crate::error::{DemError, DemResult, ParameterError};
 use serde::{Deserialize, Serialize};
 
 /// √(5/6), the factor of the EDEM / LIGGGHTS damping coefficient.
@@ -39,6 +41,14 @@ impl Material {
 
     /// A material from density, shear modulus G and Poisson ratio (EDEM's inputs): E = 2G(1+ν).
     pub fn from_shear(density: f64, shear_modulus: f64, poisson: f64) -> DemResult<Self> {
+        if shear_modulus.is_nan() || shear_modulus <= 0.0 {
+            return Err(parameter(
+                "material",
+                "shear_modulus",
+                shear_modulus,
+                "a positive shear modulus (Pa)",
+            ));
+        }
         Self::new(density, 2.0 * shear_modulus * (1.0 + poisson), poisson)
     }
 
@@ -56,36 +66,45 @@ impl Material {
         self.youngs_modulus / (2.0 * (1.0 + self.poisson))
     }
 
-    /// Checks that the values are physically possible; `what` names the material in the message.
-    pub fn validate(&self, what: &str) -> DemResult<()> {
-        let bad = |field: &str, value: f64, reason: &str| DemError::InvalidParameter {
-            what: format!("{what} {field}"),
-            value,
-            reason: reason.to_string(),
-        };
+    /// Checks that the values are physically possible; `owner` names the material in the message.
+    /// Density and Young's modulus positive (∞ for a rigid wall, [`Material::rigid`]), a Poisson's
+    /// ratio inside the range of a stable isotropic solid.
+    pub fn validate(&self, owner: &str) -> DemResult<()> {
         if self.density.is_nan() || self.density <= 0.0 {
-            return Err(bad(
+            return Err(parameter(
+                owner,
                 "density",
                 self.density,
-                "density must be positive (kg/m³)",
+                "a positive density (kg/m³)",
             ));
         }
         if self.youngs_modulus.is_nan() || self.youngs_modulus <= 0.0 {
-            return Err(bad(
+            return Err(parameter(
+                owner,
                 "youngs_modulus",
                 self.youngs_modulus,
-                "Young's modulus must be positive (Pa)",
+                "a positive Young's modulus (Pa)",
             ));
         }
         if !(self.poisson > -1.0 && self.poisson < 0.5) {
-            return Err(bad(
+            return Err(parameter(
+                owner,
                 "poisson",
                 self.poisson,
-                "Poisson ratio must lie in (−1, 0.5) for a stable isotropic solid",
+                "a Poisson's ratio in (−1, 0.5) (a stable isotropic solid)",
             ));
         }
         Ok(())
     }
+}
+
+fn parameter(owner: &str, field: &'static str, value: f64, expected: &'static str) -> DemError {
+    DemError::Parameter(ParameterError {
+        owner: owner.to_string(),
+        field,
+        value,
+        expected,
+    })
 }
 
 /// Contact properties of a pair of materials (EDEM's "interaction" inputs).
@@ -113,40 +132,37 @@ impl Interaction {
         }
     }
 
-    /// Checks that the values are physically possible.
-    pub fn validate(&self, what: &str) -> DemResult<()> {
-        let bad = |field: &str, value: f64, reason: &str| DemError::InvalidParameter {
-            what: format!("{what} {field}"),
-            value,
-            reason: reason.to_string(),
-        };
+    /// Checks that the values are physically possible: a restitution of 0 would need infinite
+    /// damping and one above 1 creates energy; friction and surface energy are finite and ≥ 0.
+    pub fn validate(&self, owner: &str) -> DemResult<()> {
         if !(self.restitution > 0.0 && self.restitution <= 1.0) {
-            return Err(bad(
+            return Err(parameter(
+                owner,
                 "restitution",
                 self.restitution,
-                "restitution must lie in (0, 1]: 0 would need infinite damping, above 1 creates energy",
+                "a coefficient of restitution in (0, 1]",
             ));
         }
-        if !(self.static_friction >= 0.0 && self.static_friction.is_finite()) {
-            return Err(bad(
+        for (field, value, expected) in [
+            (
                 "static_friction",
                 self.static_friction,
-                "friction must be finite and ≥ 0",
-            ));
-        }
-        if !(self.rolling_friction >= 0.0 && self.rolling_friction.is_finite()) {
-            return Err(bad(
+                "a finite friction coefficient ≥ 0",
+            ),
+            (
                 "rolling_friction",
                 self.rolling_friction,
-                "rolling friction must be finite and ≥ 0",
-            ));
-        }
-        if !(self.surface_energy >= 0.0 && self.surface_energy.is_finite()) {
-            return Err(bad(
+                "a finite rolling friction coefficient ≥ 0",
+            ),
+            (
                 "surface_energy",
                 self.surface_energy,
-                "surface energy must be finite and ≥ 0 (J/m²)",
-            ));
+                "a finite surface energy ≥ 0 (J/m²)",
+            ),
+        ] {
+            if !(value >= 0.0 && value.is_finite()) {
+                return Err(parameter(owner, field, value, expected));
+            }
         }
         Ok(())
     }
@@ -193,20 +209,15 @@ pub struct PairParams {
     pub friction: f64,
     /// Rolling friction μ_r.
     pub rolling_friction: f64,
-    /// Surface energy γ (J/m², per surface).
-    pub surface_energy: f64,
     /// The restitution the damping was made from.
     pub restitution: f64,
     /// Derived: c √(2E*), so that the normal dashpot is η_n = c √(S_n m*) = this × √(a m*).
     pub normal_damping_per_root: f64,
     /// Derived: c √(8G*), so that the tangential dashpot is η_t = c √(S_t m*) = this × √(a m*).
     pub tangential_damping_per_root: f64,
-    /// Derived: √(πγ/E*) (m^½), the JKR root solver's constant; 0 without cohesion.
-    pub jkr_sqrt_c: f64,
-    /// Derived: 4√(πγE*) (N/m^{3/2}), the adhesive term of the JKR force; 0 without cohesion.
-    pub jkr_adhesion: f64,
-    /// Derived: γ²/E*² (m²), so that the JKR length scale is L³ = R* × this; 0 without cohesion.
-    pub jkr_l3_per_radius: f64,
+    /// The normal elastic sub-model, chosen here once: JKR (with its constants) where the
+    /// interaction has a surface energy, Hertz otherwise.
+    pub normal: NormalModel,
 }
 
 impl PairParams {
@@ -215,23 +226,29 @@ impl PairParams {
         let e_star = effective_youngs(a, b);
         let g_star = effective_shear(a, b);
         let damping = -2.0 * SQRT_5_6 * restitution_beta(inter.restitution);
-        let gamma = inter.surface_energy;
-        let pi = std::f64::consts::PI;
-        let cohesive = gamma > 0.0;
-        let if_cohesive = |x: f64| if cohesive { x } else { 0.0 };
+        let normal = if inter.surface_energy > 0.0 {
+            NormalModel::Jkr(JkrConstants::new(inter.surface_energy, e_star))
+        } else {
+            NormalModel::Hertz
+        };
         PairParams {
             e_star,
             g_star,
             damping,
             friction: inter.static_friction,
             rolling_friction: inter.rolling_friction,
-            surface_energy: gamma,
             restitution: inter.restitution,
             normal_damping_per_root: damping * (2.0 * e_star).sqrt(),
             tangential_damping_per_root: damping * (8.0 * g_star).sqrt(),
-            jkr_sqrt_c: if_cohesive((pi * gamma / e_star).sqrt()),
-            jkr_adhesion: if_cohesive(4.0 * (pi * gamma * e_star).sqrt()),
-            jkr_l3_per_radius: if_cohesive(gamma * gamma / (e_star * e_star)),
+            normal,
+        }
+    }
+
+    /// Surface energy γ of the pair (J/m², per surface); 0 for Hertz.
+    pub fn surface_energy(&self) -> f64 {
+        match self.normal {
+            NormalModel::Hertz => 0.0,
+            NormalModel::Jkr(j) => j.surface_energy,
         }
     }
 }
@@ -297,7 +314,7 @@ impl MaterialSet {
             }
         }
         inter.validate(&format!(
-            "interaction ({}, {})",
+            "interaction (\"{}\", \"{}\")",
             self.names[a.0 as usize], self.names[b.0 as usize]
         ))?;
         self.interactions[a.0 as usize * n + b.0 as usize] = Some(inter);

@@ -16,6 +16,8 @@ pub mod error;
 pub mod kinetostatics;
 pub mod multibody;
 pub mod pitch;
+pub mod revolution;
+pub mod sample;
 pub mod soil;
 pub mod train;
 
@@ -24,4 +26,7 @@ pub use error::{MechError, MechResult};
 pub use kinetostatics::{KinetoStatics, Loads, MassModel, SoilLoad};
 pub use multibody::{ArmLoad, Drive, MultibodyMechanism, MultibodyOptions, MultibodyState};
 pub use pitch::{closure_center_distance, closure_residual, PitchCurve};
+pub use revolution::{revolution, Revolution, RevolutionSummary};
+pub use sample::MechanismSample;
+pub use soil::SoilSource;
 pub use train::{cycle, GearTrain, TrainParams, TrainState};

@@ -2,8 +2,8 @@
 //! to the mechanism crate's SI parameters. A mechanism file is a scene with a mechanism, or a file
 //! holding only `Mechanism(...)`.
 
-use crate::build::parse;
 use crate::error::{key, SceneError, Seg};
+use crate::parse::parse;
 use crate::schema::{ArmShapeDef, CouplingDef, DriveDef, GearsDef, MechanismDef};
 use soilbin_mech::{
     GearTrain, KinetoStatics, MassModel, MultibodyOptions, PitchCurve, TrainParams,

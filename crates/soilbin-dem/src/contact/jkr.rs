@@ -69,19 +69,39 @@ pub fn overlap_of_radius(a: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 {
     a * a / r_eff - (4.0 * PI * gamma * a / e_star).sqrt()
 }
 
-/// F(a) = 4E*a³/(3R*) − 4√(πγE*) a^{3/2} (positive = repulsive).
-#[inline(always)]
-pub fn force(a: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 {
-    let a32 = a * a.sqrt();
-    repulsive_force(a, r_eff, e_star) - 4.0 * (PI * gamma * e_star).sqrt() * a32
+/// The per-pair JKR constants, derived once at mixing from γ and E*.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JkrConstants {
+    /// Surface energy γ (J/m², per surface).
+    pub surface_energy: f64,
+    /// √(πγ/E*) (m^½), the root solver's constant.
+    pub sqrt_c: f64,
+    /// 4√(πγE*) (N/m^{3/2}), the adhesive term of the force.
+    pub adhesion: f64,
+    /// γ²/E*² (m²), so that the length scale is L³ = R* × this.
+    pub l3_per_radius: f64,
 }
 
-/// The Hertz-like repulsive part 4E*a³/(3R*) (EDEM's friction load, contact-model.md §2.1).
-/// On the root a² = 2√(πγ/E*) R* √a + δR*, so it is also (4/3)E* a (2√(πγ/E*) √a + δ), which the
-/// contact kernel uses (no division).
-#[inline(always)]
-pub fn repulsive_force(a: f64, r_eff: f64, e_star: f64) -> f64 {
-    4.0 * e_star * a * a * a / (3.0 * r_eff)
+impl JkrConstants {
+    /// The constants of surface energy `gamma` (> 0) against effective modulus `e_star`.
+    pub fn new(gamma: f64, e_star: f64) -> Self {
+        JkrConstants {
+            surface_energy: gamma,
+            sqrt_c: (PI * gamma / e_star).sqrt(),
+            adhesion: 4.0 * (PI * gamma * e_star).sqrt(),
+            l3_per_radius: gamma * gamma / (e_star * e_star),
+        }
+    }
+
+    /// The force F(a) = 4E*a³/(3R*) − 4√(πγE*) a^{3/2} and its repulsive (Hertz-like) part
+    /// 4E*a³/(3R*), for s = √a on the root of overlap δ. On the root a²/R* = 2√(πγ/E*) √a + δ,
+    /// so the repulsive part is (4/3) E* a (2√(πγ/E*) s + δ): no division by R*.
+    #[inline(always)]
+    pub fn forces_on_root(&self, s: f64, overlap: f64, e_star: f64) -> (f64, f64) {
+        let a = s * s;
+        let repulsive = (4.0 / 3.0) * e_star * a * (2.0 * self.sqrt_c * s + overlap);
+        (repulsive - self.adhesion * a * s, repulsive)
+    }
 }
 
 /// Contact radius on the stable branch for overlap δ (closed form + one Newton polish).
@@ -178,6 +198,18 @@ pub fn contact_root_from(s_prev: f64, overlap: f64, r_eff: f64, sqrt_c: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed-form force F(a) = 4E*a³/(3R*) − 4√(πγE*) a^{3/2} (positive = repulsive): the
+    /// oracle the kernel's root form is checked against.
+    fn force(a: f64, r_eff: f64, gamma: f64, e_star: f64) -> f64 {
+        let a32 = a * a.sqrt();
+        repulsive_force(a, r_eff, e_star) - 4.0 * (PI * gamma * e_star).sqrt() * a32
+    }
+
+    /// The Hertz-like repulsive part 4E*a³/(3R*) (EDEM's friction load, contact-model.md §2.1).
+    fn repulsive_force(a: f64, r_eff: f64, e_star: f64) -> f64 {
+        4.0 * e_star * a * a * a / (3.0 * r_eff)
+    }
 
     /// Bisection reference root of δ(a) = δ on the stable branch.
     fn reference_root(delta: f64, r: f64, g: f64, e: f64) -> f64 {
@@ -329,5 +361,22 @@ mod tests {
         // stable branch at EDEM δ_c: −1.832 πγR*
         let fc = force(contact_radius(EDEM_CUTOFF_OVER_L * l, r, g, e), r, g, e);
         assert!((fc / pgr + 1.832).abs() < 1e-3, "{}", fc / pgr);
+    }
+
+    #[test]
+    fn forces_on_the_root_equal_the_closed_forms() {
+        let (r, g, e) = (1.25e-3, 1.43, 1.4286e7);
+        let j = JkrConstants::new(g, e);
+        let l = length_scale(r, g, e);
+        for delta in [-2.0 * l, -0.5 * l, 0.0, 3.0 * l, 40.0 * l] {
+            let a = contact_radius(delta, r, g, e);
+            let (f, rep) = j.forces_on_root(a.sqrt(), delta, e);
+            let scale = 3.0 * PI * g * r;
+            assert!((f - force(a, r, g, e)).abs() < 1e-9 * scale, "{delta}");
+            assert!(
+                (rep - repulsive_force(a, r, e)).abs() < 1e-9 * scale,
+                "{delta}"
+            );
+        }
     }
 }

@@ -1,4 +1,13 @@
-//! The contact law: a composition of sub-models evaluated in one fixed order.
+//! The contact law: a composition of sub-models evaluated in one fixed order, as LAMMPS GRANULAR
+//! composes them (`granular_model.cpp`).
+//!
+//! - normal elastic: [`NormalModel`] per material pair, chosen once at mixing (Hertz, or JKR with
+//!   its constants where the interaction has a surface energy) — [`hertz`], [`jkr`];
+//! - normal damping: EDEM's restitution dashpot (in [`PairParams`]);
+//! - tangential: Mindlin spring with Coulomb cap, [`TangentialModel`] — [`tangential`];
+//! - rolling: [`RollingModel`] — [`rolling`];
+//! - the model-wide options ([`JkrLifecycle`], [`FrictionCap`], the tensile clamp) in
+//!   [`ContactLaw`], checked by [`ContactLaw::validate`] when a simulation is built.
 //!
 //! [`evaluate`] is the single function that fixes the order (normal elastic → normal damping →
 //! friction load → tangential → rolling) and hands derived values explicitly from one stage to the
@@ -15,8 +24,10 @@ pub use jkr::JkrLifecycle;
 pub use rolling::RollingModel;
 pub use tangential::SlipSpring;
 
+use crate::error::{DemError, DemResult};
 use crate::material::PairParams;
 use glam::DVec3;
+use jkr::JkrConstants;
 use serde::{Deserialize, Serialize};
 
 /// Which normal load bounds friction (and rolling) in a cohesive contact (contact-model.md §2.1, §2.5).
@@ -58,11 +69,103 @@ impl ContactLaw {
     /// Overlap (≤ 0) below which no cohesive contact of effective radius `r_eff` exists; 0 without
     /// cohesion. Used to size neighbour cut-offs.
     pub fn max_gap(&self, r_eff: f64, p: &PairParams) -> f64 {
-        if p.surface_energy > 0.0 {
-            -self.jkr_lifecycle.break_overlap_over_l()
-                * jkr::length_scale(r_eff, p.surface_energy, p.e_star)
-        } else {
-            0.0
+        match p.normal {
+            NormalModel::Jkr(j) => {
+                -self.jkr_lifecycle.break_overlap_over_l()
+                    * jkr::length_scale(r_eff, j.surface_energy, p.e_star)
+            }
+            NormalModel::Hertz => 0.0,
+        }
+    }
+
+    /// Checks the combination of sub-models and their parameters (LAMMPS `GranularModel::init`):
+    /// an EPSD rolling damping ratio must be finite and ≥ 0.
+    pub fn validate(&self) -> DemResult<()> {
+        if let RollingModel::Epsd { damping_ratio } = self.rolling {
+            if !(damping_ratio >= 0.0 && damping_ratio.is_finite()) {
+                return Err(DemError::InvalidParameter {
+                    what: "contact law: EPSD rolling damping ratio".into(),
+                    value: damping_ratio,
+                    reason: "must be finite and ≥ 0".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The normal elastic sub-model of one material pair, chosen once at mixing
+/// ([`PairParams::mix`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum NormalModel {
+    /// Hertz, F = (4/3) E* √R* δ^{3/2}; no force across a gap (contact-model.md §1.2).
+    Hertz,
+    /// JKR with the pair's constants (contact-model.md §2); the contact's lifecycle is the law's
+    /// [`JkrLifecycle`].
+    Jkr(JkrConstants),
+}
+
+/// The normal elastic stage's result for one contact.
+#[derive(Debug, Clone, Copy)]
+struct NormalElastic {
+    /// Elastic normal force, positive repulsive (N).
+    force: f64,
+    /// The load that caps friction and rolling when the model fixes it (JKR: the repulsive part or
+    /// the pull-off-shifted force); `None`: the total normal force |F_n|, known after damping.
+    friction_load: Option<f64>,
+}
+
+/// Normal elastic stage: Hertz, or JKR with its lifecycle and warm-started root. `None` when there is
+/// no contact (the caller clears the history).
+#[inline(always)]
+fn normal_elastic(
+    law: &ContactLaw,
+    p: &PairParams,
+    c: &ContactInput,
+    radius: f64,
+    h: &mut ContactHistory,
+) -> Option<NormalElastic> {
+    let (delta, r) = (c.overlap, c.r_eff);
+    match &p.normal {
+        NormalModel::Hertz => (delta > 0.0).then(|| NormalElastic {
+            force: hertz::elastic_force(p.e_star, radius, delta),
+            friction_load: None,
+        }),
+        NormalModel::Jkr(j) => {
+            let alive = if delta > 0.0 {
+                true
+            } else {
+                let k = law.jkr_lifecycle.break_overlap_over_l();
+                if law.jkr_lifecycle.is_hysteretic() {
+                    h.jkr_root > 0.0 && jkr::within_reach(delta, r, j.l3_per_radius, k, false)
+                } else {
+                    jkr::within_reach(delta, r, j.l3_per_radius, k, true)
+                }
+            };
+            if !alive {
+                return None;
+            }
+            // √a: Newton from last step's root, or the closed form for a new contact
+            let warm = if h.jkr_root > 0.0 {
+                jkr::contact_root_from(h.jkr_root, delta, r, j.sqrt_c)
+            } else {
+                None
+            };
+            let s = warm.unwrap_or_else(|| {
+                jkr::contact_radius(delta, r, j.surface_energy, p.e_star).sqrt()
+            });
+            h.jkr_root = s;
+            let (force, repulsive) = j.forces_on_root(s, delta, p.e_star);
+            let load = match law.friction_cap {
+                FrictionCap::Repulsive => repulsive,
+                FrictionCap::PullOffShifted => {
+                    (force + 6.0 * std::f64::consts::PI * j.surface_energy * r).abs()
+                }
+            };
+            Some(NormalElastic {
+                force,
+                friction_load: Some(load),
+            })
         }
     }
 }
@@ -147,46 +250,11 @@ pub fn evaluate(
     let r = c.r_eff;
     // 1. Normal elastic force, contact radius and lifecycle.
     let radius = hertz::contact_radius(r, delta);
-    let (f_elastic, f_load) = if p.surface_energy > 0.0 {
-        let gamma = p.surface_energy;
-        let alive = if delta > 0.0 {
-            true
-        } else {
-            let k = law.jkr_lifecycle.break_overlap_over_l();
-            if law.jkr_lifecycle.is_hysteretic() {
-                h.jkr_root > 0.0 && jkr::within_reach(delta, r, p.jkr_l3_per_radius, k, false)
-            } else {
-                jkr::within_reach(delta, r, p.jkr_l3_per_radius, k, true)
-            }
-        };
-        if !alive {
-            *h = ContactHistory::default();
-            return None;
-        }
-        // √a: Newton from last step's root, or the closed form for a new contact
-        let warm = if h.jkr_root > 0.0 {
-            jkr::contact_root_from(h.jkr_root, delta, r, p.jkr_sqrt_c)
-        } else {
-            None
-        };
-        let s = warm.unwrap_or_else(|| jkr::contact_radius(delta, r, gamma, p.e_star).sqrt());
-        h.jkr_root = s;
-        let a = s * s;
-        // 4E*a³/(3R*) with a²/R* = 2√(πγ/E*) √a + δ on the root
-        let repulsive = (4.0 / 3.0) * p.e_star * a * (2.0 * p.jkr_sqrt_c * s + delta);
-        let f = repulsive - p.jkr_adhesion * a * s;
-        let load = match law.friction_cap {
-            FrictionCap::Repulsive => repulsive,
-            FrictionCap::PullOffShifted => (f + 6.0 * std::f64::consts::PI * gamma * r).abs(),
-        };
-        (f, load)
-    } else {
-        if delta <= 0.0 {
-            *h = ContactHistory::default();
-            return None;
-        }
-        (hertz::elastic_force(p.e_star, radius, delta), f64::NAN)
+    let Some(elastic) = normal_elastic(law, p, c, radius, h) else {
+        *h = ContactHistory::default();
+        return None;
     };
+    let f_elastic = elastic.force;
 
     // 2. Normal damping (EDEM form; S_n = 0 across a JKR gap).
     let v_n = c.v_rel.dot(n);
@@ -198,11 +266,7 @@ pub fn evaluate(
         f_n = f_n.max(f_elastic.min(0.0));
     }
     // 3. Friction load, computed once for the Coulomb cap and the rolling limit.
-    let load = if p.surface_energy > 0.0 {
-        f_load
-    } else {
-        f_n.abs()
-    };
+    let load = elastic.friction_load.unwrap_or(f_n.abs());
 
     // 4. Tangential spring (only while physically touching).
     let mut out = ContactOutput {

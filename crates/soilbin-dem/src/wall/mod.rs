@@ -204,6 +204,18 @@ impl Wrench {
     }
 }
 
+/// Handle of a wall in a simulation: the k-th wall added (by the builder, or by a scene in its
+/// geometry order) has `WallId(k)`; [`crate::Simulation::wall_id`] finds one by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct WallId(pub u16);
+
+impl WallId {
+    /// Its place in the simulation's wall list.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
 /// A wall: shape, material, placement, rigid velocity field, motion and torque reference point.
 #[derive(Debug, Clone)]
 pub struct Wall {

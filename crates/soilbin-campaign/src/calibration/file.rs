@@ -1,27 +1,15 @@
-//! Calibration campaigns (`calibration/*.ron`, spec `soil-and-repose.md` §2–3): the lab angles, the
-//! funnel trial and the surface-energy levels; and the generator that turns the campaign's trial
-//! into a complete, self-contained scene for one (surface energy, seed).
-//!
-//! The generated trial (all lengths from the campaign, z up, plate top at z = 0):
-//! - `funnel`: a cone frustum from the outlet (diameter `outlet_diameter`, `outlet_height` above the
-//!   plate) up to `top_diameter` at the wall half-angle, with a cylindrical `collar` above it that
-//!   holds the fill (the spec's funnel holds ~2,000 spheres of 2.5 mm; the collar makes room for more);
-//! - `gate`: a disc closing the outlet, which drops away at 2 m/s when the fill has settled
-//!   (`settle_time`) and stops 0.4 m lower — out of the particles' way, which is what "removed" means;
-//! - `plate`: a disc of `plate_diameter` at z = 0 (soil–wall interaction);
-//! - `tray`: a floor 0.5 m below that catches what rolls off the plate, so every particle can come to
-//!   rest for the stopping rule;
-//! - the fill: `count` spheres of the campaign's radii inserted at t = 0 without overlap in the
-//!   collar, settling into the closed funnel.
+//! Calibration campaign files (`calibration/*.ron`, spec `soil-and-repose.md` §2–3): the lab angles,
+//! the funnel trial and the surface-energy levels, read and checked with the file, line, column and
+//! field of every mistake.
 
-use crate::build::parse_as;
-use crate::error::key;
-use crate::error::SceneError;
-use crate::schema::{
-    ContactModelDef, FactoryDef, GeometryDef, InteractionDef, MaterialDef, MaterialsFile,
-    MotionDef, Output, RadiusDef, RegionDef, Scene, ShapeDef, StepDef, Time,
-};
+use super::funnel::mean_radius;
 use serde::{Deserialize, Serialize};
+use soilbin_scene::error::{key, Seg};
+use soilbin_scene::parse_as;
+use soilbin_scene::schema::{
+    ContactModelDef, InteractionDef, MaterialDef, MaterialsFile, RadiusDef, StepDef,
+};
+use soilbin_scene::SceneError;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -240,7 +228,7 @@ pub fn load_campaign(path: &Path) -> Result<LoadedCampaign, SceneError> {
         source_line: None,
     })?;
     let def: CampaignDef = parse_as(path, &text)?;
-    let at = |fields: &[crate::error::Seg], msg: String| SceneError::at(path, &text, fields, msg);
+    let at = |fields: &[Seg], msg: String| SceneError::at(path, &text, fields, msg);
     let k = |s: &str| key(s);
     if def.lab_angles_deg.len() < 2
         || def
@@ -268,7 +256,61 @@ pub fn load_campaign(path: &Path) -> Result<LoadedCampaign, SceneError> {
     if def.jobs == Some(0) {
         return Err(at(&[k("jobs")], "expected at least 1 job".into()));
     }
+    check_trial(&def.trial, &at)?;
     let t = &def.trial;
+    let tk = |s: &str| [k("trial"), k(s)];
+    // the materials
+    let mut materials = BTreeMap::new();
+    let mut interactions = Vec::new();
+    for (i, inc) in t.includes.iter().enumerate() {
+        let p = path.parent().unwrap_or(Path::new("")).join(inc);
+        let inc_text = std::fs::read_to_string(&p).map_err(|e| {
+            at(
+                &[k("trial"), k("includes"), Seg::Index(i)],
+                format!("cannot read {}: {e}", p.display()),
+            )
+        })?;
+        let m: MaterialsFile = parse_as(&p, &inc_text)?;
+        materials.extend(m.materials);
+        interactions.extend(m.interactions);
+    }
+    for (name, what) in [(&t.soil, "soil"), (&t.wall_material, "wall_material")] {
+        if !materials.contains_key(name) {
+            return Err(at(
+                &tk(what),
+                format!(
+                    "expected a material of the includes ({}), found \"{name}\"",
+                    materials.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ));
+        }
+    }
+    let has = |a: &str, b: &str| {
+        interactions.iter().any(|i| {
+            (i.between.0 == a && i.between.1 == b) || (i.between.0 == b && i.between.1 == a)
+        })
+    };
+    if !has(&t.soil, &t.soil) || !has(&t.soil, &t.wall_material) {
+        return Err(at(
+            &tk("includes"),
+            format!(
+                "expected interactions soil–soil and soil–wall (\"{}\", \"{}\") in the includes",
+                t.soil, t.wall_material
+            ),
+        ));
+    }
+    Ok(LoadedCampaign {
+        path: path.to_path_buf(),
+        text,
+        def,
+        materials,
+        interactions,
+    })
+}
+
+/// Checks the trial's numbers: count, funnel, measurement, times, stopping rule.
+fn check_trial(t: &TrialDef, at: &dyn Fn(&[Seg], String) -> SceneError) -> Result<(), SceneError> {
+    let k = |s: &str| key(s);
     let tk = |s: &str| [k("trial"), k(s)];
     if t.count == 0 {
         return Err(at(&tk("count"), "expected at least one particle".into()));
@@ -345,237 +387,5 @@ pub fn load_campaign(path: &Path) -> Result<LoadedCampaign, SceneError> {
             "expected positive speed, angle change, window and check interval".into(),
         ));
     }
-    // the materials
-    let mut materials = BTreeMap::new();
-    let mut interactions = Vec::new();
-    for (i, inc) in t.includes.iter().enumerate() {
-        let p = path.parent().unwrap_or(Path::new("")).join(inc);
-        let inc_text = std::fs::read_to_string(&p).map_err(|e| {
-            at(
-                &[k("trial"), k("includes"), crate::error::Seg::Index(i)],
-                format!("cannot read {}: {e}", p.display()),
-            )
-        })?;
-        let m: MaterialsFile = parse_as(&p, &inc_text)?;
-        materials.extend(m.materials);
-        interactions.extend(m.interactions);
-    }
-    for (name, what) in [(&t.soil, "soil"), (&t.wall_material, "wall_material")] {
-        if !materials.contains_key(name) {
-            return Err(at(
-                &tk(what),
-                format!(
-                    "expected a material of the includes ({}), found \"{name}\"",
-                    materials.keys().cloned().collect::<Vec<_>>().join(", ")
-                ),
-            ));
-        }
-    }
-    let has = |a: &str, b: &str| {
-        interactions.iter().any(|i| {
-            (i.between.0 == a && i.between.1 == b) || (i.between.0 == b && i.between.1 == a)
-        })
-    };
-    if !has(&t.soil, &t.soil) || !has(&t.soil, &t.wall_material) {
-        return Err(at(
-            &tk("includes"),
-            format!(
-                "expected interactions soil–soil and soil–wall (\"{}\", \"{}\") in the includes",
-                t.soil, t.wall_material
-            ),
-        ));
-    }
-    Ok(LoadedCampaign {
-        path: path.to_path_buf(),
-        text,
-        def,
-        materials,
-        interactions,
-    })
-}
-
-/// The mean radius of a distribution (m), by count for the parametric ones, by mass fraction for a
-/// table.
-pub fn mean_radius(r: &RadiusDef) -> f64 {
-    match r {
-        RadiusDef::Fixed(x) => *x,
-        RadiusDef::Uniform { min, max } => 0.5 * (min + max),
-        RadiusDef::Normal { mean, .. } => *mean,
-        RadiusDef::Table(t) => {
-            let w: f64 = t.iter().map(|c| c.1).sum();
-            t.iter().map(|c| c.0 * c.1).sum::<f64>() / w.max(1e-300)
-        }
-    }
-}
-
-/// The largest radius of a distribution (m).
-pub fn max_radius(r: &RadiusDef) -> f64 {
-    match r {
-        RadiusDef::Fixed(x) => *x,
-        RadiusDef::Uniform { max, .. } | RadiusDef::Normal { max, .. } => *max,
-        RadiusDef::Table(t) => t.iter().map(|c| c.0).fold(0.0, f64::max),
-    }
-}
-
-/// The mean of r³ of a distribution (m³).
-fn mean_cube(r: &RadiusDef) -> f64 {
-    match r {
-        RadiusDef::Fixed(x) => x.powi(3),
-        RadiusDef::Uniform { min, max } if max > min => {
-            (max.powi(4) - min.powi(4)) / (4.0 * (max - min))
-        }
-        RadiusDef::Uniform { min, .. } => min.powi(3),
-        RadiusDef::Normal { mean, std, .. } => mean.powi(3) + 3.0 * mean * std * std,
-        RadiusDef::Table(t) => {
-            // mass fractions: the number of each class ∝ fraction / r³
-            let n: f64 = t.iter().map(|c| c.1 / c.0.powi(3)).sum();
-            t.iter().map(|c| c.1).sum::<f64>() / n.max(1e-300)
-        }
-    }
-}
-
-/// The heights of the trial's parts (m): (outlet, funnel top, collar top).
-pub fn trial_heights(t: &TrialDef) -> (f64, f64, f64) {
-    let f = &t.funnel;
-    let cone = 0.5 * (f.top_diameter - f.outlet_diameter) / f.half_angle_deg.to_radians().tan();
-    let z0 = f.outlet_height;
-    let r_max = max_radius(&t.radius);
-    let collar = f.collar_height.unwrap_or_else(|| {
-        let solid = t.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * mean_cube(&t.radius);
-        let r_fill = 0.5 * f.top_diameter - 1.5 * r_max;
-        (solid / 0.25 / (std::f64::consts::PI * r_fill * r_fill) + 2.0 * r_max).max(0.05)
-    });
-    (z0, z0 + cone, z0 + cone + collar)
-}
-
-/// The scene of one trial: surface energy `gamma` (J/m²) on the soil's self-interaction, `seed`,
-/// logging to `mcap`.
-pub fn trial_scene(c: &LoadedCampaign, gamma: f64, seed: u64, mcap: &str) -> Scene {
-    let t = &c.def.trial;
-    let f = &t.funnel;
-    let (z_out, z_top, z_collar) = trial_heights(t);
-    let (r_out, r_top) = (0.5 * f.outlet_diameter, 0.5 * f.top_diameter);
-    let r_max = max_radius(&t.radius);
-    let interactions = c
-        .interactions
-        .iter()
-        .map(|i| {
-            let mut i = i.clone();
-            if i.between.0 == t.soil && i.between.1 == t.soil {
-                i.surface_energy = gamma;
-            }
-            i
-        })
-        .collect();
-    let wall = |name: &str, shape: ShapeDef, motion: MotionDef| GeometryDef {
-        name: name.into(),
-        material: t.wall_material.clone(),
-        shape,
-        motion,
-        torque_point: None,
-        per_triangle_forces: false,
-    };
-    let open_speed = 2.0;
-    let geometries = vec![
-        wall(
-            "funnel",
-            ShapeDef::Cone {
-                outlet_center: (0.0, 0.0, z_out),
-                axis: (0.0, 0.0, 1.0),
-                outlet_radius: r_out,
-                top_radius: r_top,
-                height: z_top - z_out,
-            },
-            MotionDef::Fixed,
-        ),
-        wall(
-            "collar",
-            ShapeDef::Cylinder {
-                base: (0.0, 0.0, z_top),
-                axis: (0.0, 0.0, 1.0),
-                radius: r_top,
-                height: z_collar - z_top,
-                inside: true,
-            },
-            MotionDef::Fixed,
-        ),
-        wall(
-            "gate",
-            ShapeDef::Disc {
-                center: (0.0, 0.0, z_out),
-                normal: (0.0, 0.0, 1.0),
-                radius: r_out + 4.0 * r_max,
-                inner_radius: 0.0,
-            },
-            MotionDef::Prescribed {
-                rotation_axis: None,
-                rotation_center: (0.0, 0.0, 0.0),
-                speed_rpm: 0.0,
-                translation_velocity: (0.0, 0.0, -open_speed),
-                start: t.settle_time,
-                stop: Some(t.settle_time + 0.4 / open_speed),
-            },
-        ),
-        wall(
-            "plate",
-            ShapeDef::Disc {
-                center: (0.0, 0.0, 0.0),
-                normal: (0.0, 0.0, 1.0),
-                radius: 0.5 * f.plate_diameter,
-                inner_radius: 0.0,
-            },
-            MotionDef::Fixed,
-        ),
-        wall(
-            "tray",
-            ShapeDef::Plane {
-                point: (0.0, 0.0, -0.5),
-                normal: (0.0, 0.0, 1.0),
-            },
-            MotionDef::Fixed,
-        ),
-    ];
-    let fill = FactoryDef {
-        name: "fill".into(),
-        material: t.soil.clone(),
-        region: RegionDef::Cylinder {
-            base: (0.0, 0.0, z_top + r_max),
-            axis: (0.0, 0.0, 1.0),
-            radius: r_top - 1.5 * r_max,
-            height: z_collar - z_top - 2.0 * r_max,
-        },
-        radius: t.radius.clone(),
-        count: Some(t.count),
-        mass: None,
-        start: 0.0,
-        rate: None,
-        mass_rate: None,
-        velocity: (0.0, 0.0, 0.0),
-        attempts: None,
-    };
-    Scene {
-        name: format!("{}-gamma{gamma:.4}-seed{seed}", c.def.name),
-        seed,
-        gravity: (0.0, 0.0, -9.81),
-        time: Time {
-            step: t.step,
-            end: t.max_time,
-        },
-        materials: c.materials.clone(),
-        interactions,
-        particles: vec![],
-        factories: vec![fill],
-        geometries,
-        mechanism: None,
-        start_from: None,
-        includes: vec![],
-        contact_model: t.contact_model,
-        output: Output {
-            mcap: mcap.into(),
-            frame_every: t.frame_every,
-            probe_every: Some(0.01),
-            probes: vec![],
-            checkpoint_every: None,
-        },
-    }
+    Ok(())
 }

@@ -4,6 +4,45 @@
 //! extrapolation: add a level until the lab mean lies inside the tested range), the inversion and its
 //! uncertainty propagated from the seed scatter through the least-squares fit.
 
+/// Why the angles cannot be fitted or inverted.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// Fewer than two levels with a trial.
+    #[error("the fit needs at least two surface-energy levels, each with a trial")]
+    TooFewLevels,
+    /// The normal equations are singular.
+    #[error("the levels do not determine a line")]
+    Degenerate,
+    /// The fitted angle falls with surface energy over the range.
+    #[error("the angle does not rise with surface energy over {lo}–{hi} J/m² ({a_lo:.2}° → {a_hi:.2}°): the trials are too noisy or the range too narrow to calibrate")]
+    NotRising {
+        /// Lowest level (J/m²).
+        lo: f64,
+        /// Highest level (J/m²).
+        hi: f64,
+        /// Fitted angle there (deg).
+        a_lo: f64,
+        /// Fitted angle there (deg).
+        a_hi: f64,
+    },
+    /// The target lies below the cohesionless angle.
+    #[error("the lab angle {target:.2}° is below the cohesionless trial's {a_lo:.2}°: surface energy cannot lower it; lower the friction or rolling friction first")]
+    BelowCohesionless {
+        /// The lab mean (deg).
+        target: f64,
+        /// The fitted angle at γ = 0 (deg).
+        a_lo: f64,
+    },
+    /// The fitted curve is not rising at the root.
+    #[error("the fitted angle is not rising at {at:.3} J/m² (slope {slope:.3}°/(J/m²))")]
+    SlopeNotRising {
+        /// The root (J/m²).
+        at: f64,
+        /// The slope there (deg per J/m²).
+        slope: f64,
+    },
+}
+
 /// Two-sided 97.5 % quantile of Student's t for `df` degrees of freedom (df ≥ 1).
 pub fn t975(df: usize) -> f64 {
     const T: [f64; 30] = [
@@ -195,7 +234,7 @@ pub fn pooled_seed_sd(levels: &[Level]) -> f64 {
 
 /// Fits θ(γ) to the levels: linear, or quadratic when the linear residual is above the seed SD
 /// and there are at least three levels.
-pub fn fit(levels: &[Level]) -> Result<Fit, String> {
+pub fn fit(levels: &[Level]) -> Result<Fit, FitError> {
     let distinct = {
         let mut g: Vec<f64> = levels.iter().map(|l| l.surface_energy).collect();
         g.sort_by(f64::total_cmp);
@@ -203,10 +242,10 @@ pub fn fit(levels: &[Level]) -> Result<Fit, String> {
         g.len()
     };
     if distinct < 2 || levels.iter().any(|l| l.angles.is_empty()) {
-        return Err("the fit needs at least two surface-energy levels, each with a trial".into());
+        return Err(FitError::TooFewLevels);
     }
     let sd = pooled_seed_sd(levels);
-    let linear = least_squares(levels, 1, sd).ok_or("the levels do not determine a line")?;
+    let linear = least_squares(levels, 1, sd).ok_or(FitError::Degenerate)?;
     if distinct >= 3 && linear.residual > sd {
         if let Some(q) = least_squares(levels, 2, sd) {
             return Ok(q);
@@ -232,25 +271,19 @@ pub enum Next {
 /// Inverts the fit for the lab mean, refusing to extrapolate: when the target lies beyond the tested
 /// range the next level doubles the range on that side (below the lowest level it halves towards
 /// 0). An angle below the cohesionless one cannot be reached with surface energy: that is an error.
-pub fn invert(f: &Fit, target: f64) -> Result<Next, String> {
+pub fn invert(f: &Fit, target: f64) -> Result<Next, FitError> {
     let (lo, hi) = f.range;
     let (a_lo, a_hi) = (f.angle(lo), f.angle(hi));
     let rising = a_hi > a_lo;
     if !rising {
-        return Err(format!(
-            "the angle does not rise with surface energy over {lo}–{hi} J/m² ({a_lo:.2}° → \
-             {a_hi:.2}°): the trials are too noisy or the range too narrow to calibrate"
-        ));
+        return Err(FitError::NotRising { lo, hi, a_lo, a_hi });
     }
     if target > a_hi {
         return Ok(Next::AddLevel(hi + (hi - lo).max(0.5)));
     }
     if target < a_lo {
         if lo <= 0.0 {
-            return Err(format!(
-                "the lab angle {target:.2}° is below the cohesionless trial's {a_lo:.2}°: surface \
-                 energy cannot lower it; lower the friction or rolling friction first"
-            ));
+            return Err(FitError::BelowCohesionless { target, a_lo });
         }
         return Ok(Next::AddLevel(0.5 * lo));
     }
@@ -267,9 +300,7 @@ pub fn invert(f: &Fit, target: f64) -> Result<Next, String> {
     let g = 0.5 * (a + b);
     let slope = f.slope(g);
     if slope <= 0.0 {
-        return Err(format!(
-            "the fitted angle is not rising at {g:.3} J/m² (slope {slope:.3}°/(J/m²))"
-        ));
+        return Err(FitError::SlopeNotRising { at: g, slope });
     }
     Ok(Next::Calibrated {
         surface_energy: g,
@@ -325,7 +356,10 @@ mod tests {
         }
         // beyond the range: a new level, never an extrapolation
         assert_eq!(invert(&f, 45.0).unwrap(), Next::AddLevel(6.0));
-        assert!(invert(&f, 25.0).unwrap_err().contains("cohesionless"));
+        assert!(invert(&f, 25.0)
+            .unwrap_err()
+            .to_string()
+            .contains("cohesionless"));
     }
 
     #[test]
@@ -362,6 +396,9 @@ mod tests {
             },
         ];
         let f = fit(&levels).unwrap();
-        assert!(invert(&f, 34.5).unwrap_err().contains("does not rise"));
+        assert!(invert(&f, 34.5)
+            .unwrap_err()
+            .to_string()
+            .contains("does not rise"));
     }
 }

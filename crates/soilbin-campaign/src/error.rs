@@ -1,0 +1,142 @@
+//! The errors of runs and campaigns to files: each names the file or the trial and says what to do.
+
+use crate::calibration::CalibrationError;
+use soilbin_cosim::trial::TrialError;
+use soilbin_cosim::CosimError;
+use soilbin_log::{CsvError, LogError, PlotError};
+use soilbin_scene::SceneError;
+use std::path::PathBuf;
+
+/// A scene run that cannot start.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    /// The scene is wrong (file, line, column, field).
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The end time asked for is not after the start.
+    #[error("--end must be after the start (t = {start} s), found {end}")]
+    End {
+        /// The start (s).
+        start: f64,
+        /// The end asked for (s).
+        end: f64,
+    },
+    /// The mechanism's multibody cannot be built.
+    #[error("the mechanism's multibody model: {0}")]
+    Multibody(CosimError),
+    /// The log cannot be created.
+    #[error(transparent)]
+    Log(#[from] LogError),
+}
+
+/// The mechanism alone cannot be run.
+#[derive(Debug, thiserror::Error)]
+pub enum MechanismRunError {
+    /// A time step outside (0, 0.01] s.
+    #[error("--dt must be a time step in (0, 0.01] s, found {0}")]
+    TimeStep(f64),
+    /// A zero or non-finite speed.
+    #[error("--rpm must be a non-zero number, found {0}")]
+    Speed(f64),
+    /// The multibody refused.
+    #[error(transparent)]
+    Mechanism(#[from] soilbin_mech::MechError),
+    /// The log could not be written.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// Bench measurements cannot be compared with a log.
+#[derive(Debug, thiserror::Error)]
+pub enum CompareError {
+    /// The measured CSV is wrong.
+    #[error(transparent)]
+    Csv(#[from] CsvError),
+    /// The log cannot be read.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// The log has no theory.
+    #[error("{} has no /mechanism/state series", .0.display())]
+    NoTheory(PathBuf),
+    /// A record that is not JSON.
+    #[error("a /mechanism/state record is not JSON: {0}")]
+    BadRecord(String),
+    /// No measured row inside the theory's range.
+    #[error("the measured abscissae lie outside the log's range")]
+    OutsideRange,
+    /// The plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// One funnel trial could not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum TrialRunError {
+    /// The generated scene could not be written as RON.
+    #[error("{0}: the trial scene cannot be written: {1}")]
+    Scene(String, String),
+    /// The generated scene is refused (a campaign value the checks let through).
+    #[error(transparent)]
+    Load(#[from] SceneError),
+    /// A file or folder cannot be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// The trial's thread pool cannot be made.
+    #[error("the trial's thread pool: {0}")]
+    Threads(String),
+    /// The trial's log cannot be written.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// The trial failed (the trial's name, then why).
+    #[error("{0}: {1}")]
+    Trial(String, TrialError),
+    /// A trial thread panicked.
+    #[error("a trial thread panicked")]
+    Panicked,
+}
+
+/// A campaign's outputs cannot be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file cannot be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// A material cannot be written as RON.
+    #[error("the calibrated material file cannot be written: {0}")]
+    Ron(String),
+    /// The plot cannot be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// A campaign on this machine could not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    /// The output folder cannot be made.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The folder.
+        path: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// The calibration failed.
+    #[error(transparent)]
+    Calibration(#[from] CalibrationError<TrialRunError>),
+    /// The outputs could not be written.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+}

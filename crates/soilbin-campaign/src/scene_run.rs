@@ -1,0 +1,265 @@
+//! A scene file run into an MCAP log: the scene read, checked and built, restarted from the last
+//! checkpoint of the log it names (`start_from`), run to its end with the records its `output` block
+//! asks for, the log finished, and the soil-resistance and drive-torque plots drawn beside it.
+//!
+//! ```no_run
+//! use soilbin_campaign::scene_run::{open_scene, RunOptions, SceneRun};
+//! let setup = open_scene(std::path::Path::new("scenes/two-spheres-impact.ron"))?;
+//! let run = SceneRun::new(setup, &RunOptions::default())?;
+//! let outcome = run.run(&mut |p| eprintln!("t = {:.4} s of {} s", p.time, p.end))?;
+//! assert!(outcome.stopped.is_none());
+//! println!("{} messages in {}", outcome.messages, outcome.log.display());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use crate::error::SetupError;
+use crate::info::run_info;
+use crate::plots::soil_resistance_plots;
+use crate::sink::McapSink;
+use soilbin_cosim::{Progress, Run, RunError, RunReport, StopFlag};
+use soilbin_dem::Simulation;
+use soilbin_log::checkpoint::{self, Names};
+use soilbin_log::{GeometryMesh, PlotError};
+use soilbin_scene::{Built, LoadedScene, Scene, SceneError, Seg};
+use std::path::{Path, PathBuf};
+
+/// A scene read, checked and built, restored from its `start_from` checkpoint.
+pub struct SceneSetup {
+    /// The scene as read.
+    pub loaded: LoadedScene,
+    /// What it builds: the engine, names, the mechanism.
+    pub built: Built,
+    /// Warnings to show (dropped degenerate triangles, a damaged checkpoint log read up to its damage).
+    pub warnings: Vec<String>,
+}
+
+/// Reads, checks and builds a scene, and restores the last checkpoint of its `start_from` log.
+pub fn open_scene(path: &Path) -> Result<SceneSetup, SceneError> {
+    let loaded = soilbin_scene::load(path)?;
+    let mut built = soilbin_scene::build(&loaded)?;
+    let mut warnings = std::mem::take(&mut built.warnings);
+    if let Some(from) = &loaded.scene.start_from {
+        if let Some(w) = restore(&loaded, from, &mut built.sim)? {
+            warnings.push(w);
+        }
+        // a mechanism starts at its start angle when this run starts
+        if let Some(m) = &mut built.mechanism {
+            m.arm.start_time = built.sim.time();
+        }
+    }
+    Ok(SceneSetup {
+        loaded,
+        built,
+        warnings,
+    })
+}
+
+/// The names a checkpoint of `scene` carries and a restart must match.
+pub fn checkpoint_names(scene: &Scene) -> Names {
+    let mut interactions: Vec<(String, String)> = scene
+        .interactions
+        .iter()
+        .map(|i| {
+            let (a, b) = (i.between.0.clone(), i.between.1.clone());
+            if a <= b {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        })
+        .collect();
+    interactions.sort();
+    Names {
+        materials: scene.materials.keys().cloned().collect(),
+        interactions,
+        geometries: scene.geometries.iter().map(|g| g.name.clone()).collect(),
+        factories: scene.factories.iter().map(|f| f.name.clone()).collect(),
+    }
+}
+
+/// Continues `sim` from the last checkpoint in log `from` (relative to the scene's folder); returns
+/// a warning when the log is damaged and an earlier checkpoint is used.
+fn restore(
+    ls: &LoadedScene,
+    from: &str,
+    sim: &mut Simulation,
+) -> Result<Option<String>, SceneError> {
+    let at =
+        |msg: String| SceneError::at(&ls.path, &ls.text, &[Seg::Key("start_from".into())], msg);
+    let path = ls.resolve(from);
+    let read =
+        soilbin_log::read_messages(&path, &["/checkpoint"]).map_err(|e| at(e.to_string()))?;
+    let warning = read
+        .damage
+        .as_ref()
+        .map(|d| format!("{}: {d}; using the last intact checkpoint", path.display()));
+    let last = read.messages.last().ok_or_else(|| {
+        at(format!(
+            "the log {} holds no checkpoint (set output.checkpoint_every, or let the run finish)",
+            path.display()
+        ))
+    })?;
+    let state: soilbin_dem::SimState = checkpoint::decode(&last.data, &checkpoint_names(&ls.scene))
+        .map_err(|e| at(format!("{}: {e}", path.display())))?;
+    if state.time >= ls.scene.time.end {
+        return Err(SceneError::at(
+            &ls.path,
+            &ls.text,
+            &[Seg::Key("time".into()), Seg::Key("end".into())],
+            format!(
+                "expected an end time after the checkpoint's t = {} s, found {}",
+                state.time, ls.scene.time.end
+            ),
+        ));
+    }
+    sim.restore(state).map_err(|e| at(e.to_string()))?;
+    Ok(warning)
+}
+
+/// The scene's geometry as drawn in the log: the shape the file describes, placed as the wall is.
+pub fn scene_meshes(scene: &Scene, sim: &Simulation) -> Vec<GeometryMesh> {
+    sim.walls()
+        .iter()
+        .enumerate()
+        .map(|(k, w)| GeometryMesh {
+            name: w.name.clone(),
+            triangles: match scene.geometries.get(k) {
+                Some(g) => soilbin_scene::draw::triangles(&g.shape, w),
+                None => w.shape.triangles().unwrap_or_default(),
+            }
+            .iter()
+            .map(|t| t.map(|p| p.to_array()))
+            .collect(),
+        })
+        .collect()
+}
+
+/// How to run a scene beyond what its file says.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// The log (default: the scene's `output.mcap`, relative to the scene's folder).
+    pub out: Option<PathBuf>,
+    /// End time (s), overriding the scene's `time.end`.
+    pub end: Option<f64>,
+}
+
+/// A scene ready to run into its log.
+pub struct SceneRun {
+    run: Run<McapSink>,
+    log: PathBuf,
+}
+
+/// What a scene run did.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The run's report.
+    pub report: RunReport,
+    /// The log.
+    pub log: PathBuf,
+    /// Messages in the log.
+    pub messages: u64,
+    /// Size of the log (bytes).
+    pub log_bytes: u64,
+    /// Wall-clock seconds spent writing the log.
+    pub writing_s: f64,
+    /// Plots drawn beside the log (soil resistance and drive torque, when a mechanism ran).
+    pub plots: Result<Vec<PathBuf>, PlotError>,
+    /// Why the run stopped before its end (a signal, an instability); the log is valid up to there.
+    pub stopped: Option<RunError>,
+}
+
+impl SceneRun {
+    /// Prepares the run: the end time, the log with its metadata, what drives the arm.
+    pub fn new(setup: SceneSetup, options: &RunOptions) -> Result<SceneRun, SetupError> {
+        let SceneSetup { loaded, built, .. } = setup;
+        let mut scene = loaded.scene.clone();
+        if let Some(e) = options.end {
+            if !(e.is_finite() && e > built.sim.time()) {
+                return Err(SetupError::End {
+                    start: built.sim.time(),
+                    end: e,
+                });
+            }
+            scene.time.end = e;
+        }
+        let log = options
+            .out
+            .clone()
+            .unwrap_or_else(|| loaded.resolve(&scene.output.mcap));
+        let drive = match &built.mechanism {
+            Some(m) => m.drive().map_err(SetupError::Multibody)?,
+            None => Box::new(soilbin_cosim::NoArm),
+        };
+        let info = run_info(&scene, &loaded.expanded, &loaded.path);
+        let meshes = scene_meshes(&scene, &built.sim);
+        let sink = McapSink::create(&log, &info, checkpoint_names(&scene), meshes)?;
+        let o = &scene.output;
+        let plan = soilbin_cosim::OutputPlan {
+            end: scene.time.end,
+            series_every: o.probe_every,
+            frame_every: o.frame_every,
+            checkpoint_every: o.checkpoint_every,
+            probes: o.probes.clone(),
+        };
+        Ok(SceneRun {
+            run: Run::new(built.sim, drive, sink, plan),
+            log,
+        })
+    }
+
+    /// The flag that stops the run cleanly (for a signal handler).
+    pub fn stop_flag(&self) -> StopFlag {
+        self.run.stop_flag()
+    }
+
+    /// The log being written.
+    pub fn log(&self) -> &Path {
+        &self.log
+    }
+
+    /// The engine as built.
+    pub fn sim(&self) -> &Simulation {
+        self.run.sim()
+    }
+
+    /// Runs to the end (or the stop flag), finishes the log and draws the plots. An error means the
+    /// log could not be written; a run that stopped early comes back with `stopped` set.
+    pub fn run(
+        mut self,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Result<Outcome, soilbin_cosim::SinkError> {
+        let result = self.run.run_to_end(progress);
+        let (finished, closing) = self.run.finish();
+        let messages = finished.sink.message_count();
+        let t0 = std::time::Instant::now();
+        // a log cut short by an error is still closed: it stays readable up to there
+        let closed = finished.sink.finish();
+        let stopped = match result {
+            Ok(()) => None,
+            Err(RunError::Sink(e)) => return Err(e),
+            Err(e) => Some(e),
+        };
+        closing?;
+        closed.map_err(soilbin_cosim::SinkError::new)?;
+        let writing_s = finished.report.sink_time + t0.elapsed().as_secs_f64();
+        let log_bytes = std::fs::metadata(&self.log).map(|m| m.len()).unwrap_or(0);
+        let plots = if finished.report.mechanism.len() > 1 {
+            soil_resistance_plots(
+                &self.log,
+                &finished.report.mechanism,
+                finished.report.two_way,
+            )
+        } else {
+            Ok(vec![])
+        };
+        Ok(Outcome {
+            report: finished.report,
+            log: self.log,
+            messages,
+            log_bytes,
+            writing_s,
+            plots,
+            stopped,
+        })
+    }
+}

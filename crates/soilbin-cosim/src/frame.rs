@@ -1,0 +1,69 @@
+//! The mechanism's plane in the world: origin O, in-plane x and up, and the carrier axis; the soil's
+//! wrench on the arm expressed in these axes.
+
+use crate::arm::SoilResistance;
+use crate::error::CosimError;
+use glam::{DMat3, DQuat, DVec3};
+use soilbin_dem::Wrench;
+
+/// The mechanism plane in the world: origin O, in-plane x and up, and the carrier axis, right-handed
+/// (e_x × e_up = e_axis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MechanismFrame {
+    /// O, the sun / carrier centre (m).
+    pub origin: DVec3,
+    /// In-plane horizontal unit vector (the mechanism's x).
+    pub e_x: DVec3,
+    /// In-plane up unit vector (the mechanism's y).
+    pub e_up: DVec3,
+    /// Carrier axis (the mechanism's z); counter-clockwise about it is positive.
+    pub e_axis: DVec3,
+}
+
+impl MechanismFrame {
+    /// The frame from O, the carrier axis and the world's up (−gravity); the axis must be horizontal.
+    pub fn new(origin: DVec3, axis: DVec3, up: DVec3) -> Result<Self, CosimError> {
+        let (a, u) = (axis.normalize_or_zero(), up.normalize_or_zero());
+        if a == DVec3::ZERO || u == DVec3::ZERO {
+            return Err(CosimError::ZeroAxis);
+        }
+        if a.dot(u).abs() > 1e-9 {
+            return Err(CosimError::AxisNotHorizontal {
+                angle_deg: a.dot(u).clamp(-1.0, 1.0).acos().to_degrees(),
+            });
+        }
+        Ok(MechanismFrame {
+            origin,
+            e_x: u.cross(a),
+            e_up: u,
+            e_axis: a,
+        })
+    }
+    /// A plane point to the world.
+    pub fn point(&self, p: [f64; 2]) -> DVec3 {
+        self.origin + p[0] * self.e_x + p[1] * self.e_up
+    }
+    /// A plane vector to the world.
+    pub fn vector(&self, v: [f64; 2]) -> DVec3 {
+        v[0] * self.e_x + v[1] * self.e_up
+    }
+    /// The rotation taking mechanism axes to world axes.
+    pub fn rotation(&self) -> DQuat {
+        DQuat::from_mat3(&DMat3::from_cols(self.e_x, self.e_up, self.e_axis))
+    }
+    /// A world vector in mechanism axes (x, y, z = along the axis).
+    pub fn to_plane(&self, v: DVec3) -> [f64; 3] {
+        [v.dot(self.e_x), v.dot(self.e_up), v.dot(self.e_axis)]
+    }
+
+    /// The soil's resistance from the particles' wrench on the arm, with B at `b` (world) and the
+    /// carrier at angle `carrier` (rad).
+    pub fn soil_resistance(&self, wrench: &Wrench, b: DVec3, carrier: f64) -> SoilResistance {
+        let w = wrench.about(b);
+        SoilResistance {
+            carrier_angle_deg: carrier.to_degrees().rem_euclid(360.0),
+            force: self.to_plane(w.force),
+            torque_about_b: w.torque.dot(self.e_axis),
+        }
+    }
+}

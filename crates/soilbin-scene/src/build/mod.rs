@@ -1,0 +1,235 @@
+//! From a loaded scene to engine objects: every value checked against what is physically possible
+//! (the engine's rules, placed at the scene's fields), then the [`Simulation`] built with its walls,
+//! factories and the mechanism's arm.
+//!
+//! The rooms: [`materials`] (materials and interactions), [`geometry`] (walls), [`factories`],
+//! [`mechanism`] (the arm and what drives it).
+
+pub(crate) mod factories;
+pub(crate) mod geometry;
+pub(crate) mod materials;
+pub(crate) mod mechanism;
+
+pub use mechanism::{SceneMechanism, TwoWaySetup};
+
+use crate::error::{key, SceneError, Seg};
+use crate::load::LoadedScene;
+use crate::schema::{RollingDef, StepDef, V3};
+use glam::DVec3;
+use materials::Materials;
+use soilbin_dem::{
+    ContactLaw, DemError, MaterialId, MaterialSet, ParticleSpec, RollingModel, Simulation,
+    SimulationBuilder, TimeStep, WallId,
+};
+
+pub(crate) fn v3(v: V3) -> DVec3 {
+    DVec3::new(v.0, v.1, v.2)
+}
+
+/// 2π/60: r/min to rad/s.
+pub const RPM: f64 = std::f64::consts::PI / 30.0;
+
+/// What `soilbin check` prints, and what a run needs beside the simulation.
+#[derive(Debug)]
+pub struct Built {
+    /// The engine, with the particles present at t = 0.
+    pub sim: Simulation,
+    /// Geometry names, in wall order (the mechanism's arm last, as `arm`).
+    pub geometry_names: Vec<String>,
+    /// Material names, by material id.
+    pub material_names: Vec<String>,
+    /// Warnings (dropped degenerate triangles, …).
+    pub warnings: Vec<String>,
+    /// The mechanism moving its arm through the particles, when the scene has one.
+    pub mechanism: Option<SceneMechanism>,
+}
+
+/// An error at `path` unless `v` is positive and finite.
+fn positive(ls: &LoadedScene, path: &[Seg], v: f64, what: &str) -> Result<(), SceneError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(ls.err(path, format!("expected a positive {what}, found {v}")))
+    }
+}
+
+fn finite3(v: V3) -> bool {
+    v.0.is_finite() && v.1.is_finite() && v.2.is_finite()
+}
+
+/// Checks a scene and builds its simulation.
+pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
+    let s = &ls.scene;
+    let mut warnings = Vec::new();
+    if s.name.trim().is_empty() {
+        return Err(ls.err(&[key("name")], "expected a non-empty name"));
+    }
+    if !finite3(s.gravity) {
+        return Err(ls.err(&[key("gravity")], "expected a finite vector (m/s²)"));
+    }
+    let materials = Materials::of(ls)?;
+    let mut b = SimulationBuilder::new(materials.set.clone())
+        .gravity(v3(s.gravity))
+        .time_step(time_step(ls)?)
+        .law(ContactLaw {
+            rolling: match s.contact_model.rolling {
+                RollingDef::Standard => RollingModel::Standard,
+                RollingDef::RelativeSpin => RollingModel::RelativeSpin,
+                RollingDef::Epsd { damping_ratio } => RollingModel::Epsd { damping_ratio },
+            },
+            ..ContactLaw::default()
+        })
+        .particles(particles(ls, &materials)?);
+    let walls = geometry::walls(ls, &materials, &mut warnings)?;
+    let mut names: Vec<String> = walls.iter().map(|w| w.name.clone()).collect();
+    for w in walls {
+        b = b.wall(w);
+    }
+    for f in factories::factories(ls, &materials)? {
+        b = b.factory(f);
+    }
+    check_output(ls)?;
+    let mut mechanism = None;
+    if let Some(def) = &s.mechanism {
+        let (m, arm) = mechanism::mechanism(ls, def, &materials, WallId(names.len() as u16))?;
+        if names.iter().any(|n| n == "arm") {
+            return Err(ls.err(
+                &[key("mechanism")],
+                "a geometry is already named \"arm\", the mechanism's arm",
+            ));
+        }
+        names.push("arm".into());
+        mechanism = Some(m);
+        b = b.wall(arm);
+    }
+    let sim = b.build().map_err(|e| engine_error(ls, &materials.set, e))?;
+    if let Some(tw) = mechanism.as_mut().and_then(|m| m.two_way.as_mut()) {
+        tw.options.dt = sim.dt() * tw.every as f64;
+    }
+    check_probes(ls, &sim)?;
+    Ok(Built {
+        sim,
+        geometry_names: names,
+        material_names: materials.names(),
+        warnings,
+        mechanism,
+    })
+}
+
+/// The time-step rule, and a positive end time.
+fn time_step(ls: &LoadedScene) -> Result<TimeStep, SceneError> {
+    let s = &ls.scene;
+    let step = match s.time.step {
+        StepDef::Fixed(dt) => {
+            positive(ls, &[key("time"), key("step")], dt, "time step (s)")?;
+            TimeStep::Fixed(dt)
+        }
+        StepDef::Rayleigh { fraction } => {
+            if !(fraction > 0.0 && fraction <= 0.4) {
+                return Err(ls.err(
+                    &[key("time"), key("step"), key("fraction")],
+                    format!(
+                        "expected a fraction of the Rayleigh time in (0, 0.4], found {fraction}"
+                    ),
+                ));
+            }
+            TimeStep::Rayleigh { fraction }
+        }
+    };
+    positive(ls, &[key("time"), key("end")], s.time.end, "end time (s)")?;
+    Ok(step)
+}
+
+/// The scene's explicit particles.
+fn particles(ls: &LoadedScene, materials: &Materials) -> Result<Vec<ParticleSpec>, SceneError> {
+    let mut out = Vec::with_capacity(ls.scene.particles.len());
+    for (k, pd) in ls.scene.particles.iter().enumerate() {
+        let p = |f: &str| vec![key("particles"), Seg::Index(k), key(f)];
+        let m = materials.id(ls, p("material"), &pd.material)?;
+        positive(ls, &p("radius"), pd.radius, "radius (m)")?;
+        for (f, v) in [
+            ("position", pd.position),
+            ("velocity", pd.velocity),
+            ("angular_velocity", pd.angular_velocity),
+        ] {
+            if !finite3(v) {
+                return Err(ls.err(&p(f), "expected a finite vector"));
+            }
+        }
+        out.push(ParticleSpec {
+            material: m,
+            radius: pd.radius,
+            position: v3(pd.position),
+            velocity: v3(pd.velocity),
+            angular_velocity: v3(pd.angular_velocity),
+        });
+    }
+    Ok(out)
+}
+
+/// The output block's intervals and file name.
+fn check_output(ls: &LoadedScene) -> Result<(), SceneError> {
+    let o = &ls.scene.output;
+    let out = |f: &str| [key("output"), key(f)];
+    positive(ls, &out("frame_every"), o.frame_every, "interval (s)")?;
+    if let Some(pe) = o.probe_every {
+        positive(ls, &out("probe_every"), pe, "interval (s)")?;
+    }
+    if let Some(ce) = o.checkpoint_every {
+        positive(ls, &out("checkpoint_every"), ce, "interval (s)")?;
+    }
+    if o.mcap.trim().is_empty() {
+        return Err(ls.err(&out("mcap"), "expected a file name"));
+    }
+    Ok(())
+}
+
+/// Probed ids must be particles of the scene: present now, or to come from a factory by count.
+fn check_probes(ls: &LoadedScene, sim: &Simulation) -> Result<(), SceneError> {
+    let s = &ls.scene;
+    let total = sim.particles().len() as u64
+        + s.factories
+            .iter()
+            .map(|f| f.count.unwrap_or(0))
+            .sum::<u64>();
+    for (k, id) in s.output.probes.iter().enumerate() {
+        if sim.index_of(*id).is_none() && (*id as u64) >= total {
+            return Err(ls.err(
+                &[key("output"), key("probes"), Seg::Index(k)],
+                format!(
+                    "expected a particle id below {total} (the scene's particle count), found {id}"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An engine error while building, placed where the scene says the culprit is.
+fn engine_error(ls: &LoadedScene, mats: &MaterialSet, e: DemError) -> SceneError {
+    match &e {
+        DemError::MissingInteraction { a, b } => {
+            let name = |i: usize| mats.name(MaterialId(i as u16)).unwrap_or("?").to_string();
+            ls.err(
+                &[key("interactions")],
+                format!(
+                    "expected an Interaction(between: (\"{}\", \"{}\"), …): these materials can \
+                     touch and no interaction is given for them",
+                    name(*a),
+                    name(*b)
+                ),
+            )
+        }
+        DemError::TimeStep { .. } => ls.err(&[key("time"), key("step")], e.to_string()),
+        DemError::Insertion { factory, .. } => {
+            let k = ls
+                .scene
+                .factories
+                .iter()
+                .position(|f| &f.name == factory)
+                .unwrap_or(0);
+            ls.err(&[key("factories"), Seg::Index(k)], e.to_string())
+        }
+        _ => ls.err(&[], e.to_string()),
+    }
+}

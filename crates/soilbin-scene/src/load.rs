@@ -1,0 +1,114 @@
+//! Reading a scene file: its text, the parsed scene and the material files it includes, merged and
+//! checked in their own files.
+
+use crate::build::materials::{interaction, material};
+use crate::error::{key, SceneError, Seg};
+use crate::parse::{parse, parse_as};
+use crate::schema::{MaterialsFile, Scene};
+use std::path::{Path, PathBuf};
+
+/// A scene as read from its file.
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    /// The file.
+    pub path: PathBuf,
+    /// Its text, as read.
+    pub text: String,
+    /// The parsed scene, with its includes merged in.
+    pub scene: Scene,
+    /// The scene text followed by every included file (what the log's metadata records).
+    pub expanded: String,
+}
+
+impl LoadedScene {
+    /// The folder relative paths in the scene are taken from.
+    pub fn dir(&self) -> PathBuf {
+        self.path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default()
+    }
+    /// A path written in the scene, resolved against the scene's folder.
+    pub fn resolve(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.dir().join(p)
+        }
+    }
+    /// An error at the field `path` of this scene's file.
+    pub fn err(&self, path: &[Seg], msg: impl Into<String>) -> SceneError {
+        SceneError::at(&self.path, &self.text, path, msg)
+    }
+}
+
+/// Reads and parses a scene file.
+pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        path: String::new(),
+        message: format!("cannot read the scene file: {e}"),
+        source_line: None,
+    })?;
+    let mut scene = parse(path, &text)?;
+    let mut expanded = text.clone();
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    for (k, inc) in scene.includes.clone().iter().enumerate() {
+        let here = [key("includes"), Seg::Index(k)];
+        let file = if Path::new(inc).is_absolute() {
+            PathBuf::from(inc)
+        } else {
+            dir.join(inc)
+        };
+        let inc_text = std::fs::read_to_string(&file).map_err(|e| {
+            SceneError::at(
+                path,
+                &text,
+                &here,
+                format!("cannot read the included file {}: {e}", file.display()),
+            )
+        })?;
+        let mf: MaterialsFile = parse_as(&file, &inc_text)?;
+        for (name, m) in &mf.materials {
+            if let Err((field, msg)) = material(m) {
+                let mut p = vec![key("materials"), key(name)];
+                p.extend(field.map(key));
+                return Err(SceneError::at(&file, &inc_text, &p, msg));
+            }
+            if scene.materials.contains_key(name) {
+                return Err(SceneError::at(
+                    path,
+                    &text,
+                    &here,
+                    format!(
+                        "material \"{name}\" is defined both here and in {}",
+                        file.display()
+                    ),
+                ));
+            }
+            scene.materials.insert(name.clone(), m.clone());
+        }
+        for (j, it) in mf.interactions.iter().enumerate() {
+            if let Err((field, msg)) = interaction(it) {
+                let mut p = vec![key("interactions"), Seg::Index(j)];
+                p.extend(field.map(key));
+                return Err(SceneError::at(&file, &inc_text, &p, msg));
+            }
+            scene.interactions.push(it.clone());
+        }
+        expanded.push_str(&format!(
+            "\n// ---- included from {} ----\n",
+            file.display()
+        ));
+        expanded.push_str(&inc_text);
+    }
+    Ok(LoadedScene {
+        path: path.to_path_buf(),
+        text,
+        scene,
+        expanded,
+    })
+}
