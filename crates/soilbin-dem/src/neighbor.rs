@@ -406,28 +406,21 @@ impl Neighbours {
                     f[k] = i as u32;
                     s[k] = j;
                     if has_old {
-                        let (oi, oj) = (perm[i], perm[j as usize]);
-                        let (a, b) = (oi.min(oj) as usize, oi.max(oj));
-                        if a + 1 < old.row_start.len() {
-                            let (lo, hi) =
-                                (old.row_start[a] as usize, old.row_start[a + 1] as usize);
-                            if let Some(q) = old.second[lo..hi].iter().position(|&x| x == b) {
-                                let mut hist = old.history[lo + q];
-                                if oi > oj {
-                                    // the pair is stored the other way round now: i↔j flips the
-                                    // relative displacement and the relative rolling spring
-                                    hist.spring = -hist.spring;
-                                    hist.rolling = -hist.rolling;
-                                }
-                                h[k] = hist;
-                            }
+                        if let Some(hist) = carried(old, perm[i], perm[j as usize]) {
+                            h[k] = hist;
                         }
                     }
                     k += 1;
                 });
             }
         });
-        // Second-particle CSR, pair indices increasing.
+        self.index_by_second(n, total);
+    }
+
+    /// The second-particle CSR of the pair list: for each particle, the pairs where it is second,
+    /// pair indices increasing.
+    fn index_by_second(&mut self, n: usize, total: usize) {
+        let pl = &mut self.pairs;
         pl.second_start.clear();
         pl.second_start.resize(n + 1, 0);
         for &j in &pl.second {
@@ -572,4 +565,23 @@ impl Neighbours {
         let cur = 2 * (self.pairs.len() * pair + self.walls.len() * wall); // current + old buffers
         cur + self.x_ref.len() * per_particle + self.cell_start.len() * 4
     }
+}
+/// The history the old list holds for the pair of particles that had indices `oi`, `oj` before the
+/// rebuild, oriented as (oi, oj).
+#[inline]
+fn carried(old: &PairList, oi: u32, oj: u32) -> Option<ContactHistory> {
+    let (a, b) = (oi.min(oj) as usize, oi.max(oj));
+    if a + 1 >= old.row_start.len() {
+        return None;
+    }
+    let (lo, hi) = (old.row_start[a] as usize, old.row_start[a + 1] as usize);
+    let q = old.second[lo..hi].iter().position(|&x| x == b)?;
+    let mut hist = old.history[lo + q];
+    if oi > oj {
+        // the pair is stored the other way round now: i↔j flips the relative displacement and the
+        // relative rolling spring
+        hist.spring = -hist.spring;
+        hist.rolling = -hist.rolling;
+    }
+    Some(hist)
 }

@@ -313,31 +313,9 @@ impl KinetoStatics {
         let (_, dr2p) = self.train.intermediate_radius(th2p);
         let t23 = unit(add(mul(dr2p, u_cb), mul(s.r2p, perp(u_cb))));
         let alpha = self.pressure_angle;
-        let sep = |t: V2, towards: V2| {
-            let n = [t[1], -t[0]];
-            if dot(n, towards) >= 0.0 {
-                n
-            } else {
-                neg(n)
-            }
-        };
-        // compressive force f ≥ 0 along w = s cos α t + sin α n balancing the known moment about piv
-        let mesh = |pm: V2, t: V2, n: V2, piv: V2, known: f64| -> (f64, V2, f64) {
-            let mut best = (0.0, [0.0, 0.0], 1.0);
-            for flank in [1.0, -1.0] {
-                let wv = add(mul(flank * alpha.cos(), t), mul(alpha.sin(), n));
-                let arm = cross(sub(pm, piv), wv);
-                if arm.abs() < 1e-15 {
-                    continue;
-                }
-                let f = -known / arm;
-                if f >= 0.0 {
-                    best = (f, wv, flank);
-                    break;
-                }
-            }
-            best
-        };
+        let sep = separating_normal;
+        let mesh =
+            |pm: V2, t: V2, n: V2, piv: V2, known: f64| mesh_force(pm, t, n, piv, known, alpha);
         // body 3: planet + arm, about B
         let inert3 = sub(mul(m.arm_mass, g), mul(m.arm_mass, ag3));
         let f3 = add(inert3, soil.force);
@@ -403,4 +381,31 @@ impl KinetoStatics {
     pub fn tip_velocity(&self, phi: f64, omega: f64) -> V2 {
         mul(omega, self.train.state(phi).tip_d)
     }
+}
+/// The normal of pitch tangent `t` pointing towards `towards` (into the gear the force pushes).
+fn separating_normal(t: V2, towards: V2) -> V2 {
+    let n = [t[1], -t[0]];
+    if dot(n, towards) >= 0.0 {
+        n
+    } else {
+        neg(n)
+    }
+}
+
+/// The compressive mesh force f ≥ 0 at pitch point `pm` along the line of action
+/// w = s cos α t + sin α n (the flank s = ±1 that gives f ≥ 0) balancing the `known` moment about
+/// `piv`: (f, w, s); (0, 0, 1) when neither flank can.
+fn mesh_force(pm: V2, t: V2, n: V2, piv: V2, known: f64, alpha: f64) -> (f64, V2, f64) {
+    for flank in [1.0, -1.0] {
+        let wv = add(mul(flank * alpha.cos(), t), mul(alpha.sin(), n));
+        let arm = cross(sub(pm, piv), wv);
+        if arm.abs() < 1e-15 {
+            continue;
+        }
+        let f = -known / arm;
+        if f >= 0.0 {
+            return (f, wv, flank);
+        }
+    }
+    (0.0, [0.0, 0.0], 1.0)
 }

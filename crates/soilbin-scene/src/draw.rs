@@ -2,11 +2,30 @@
 //! analytic shapes tessellated from their scene parameters (48 segments around a circle, a plane as a
 //! 1 m square about its point).
 
-use crate::schema::ShapeDef;
+use crate::schema::{BoxFace, ShapeDef};
 use glam::DVec3;
 use soilbin_dem::Wall;
 
 const SEGMENTS: usize = 48;
+
+/// The faces of a box and their corners, each corner as bits (1: max x, 2: max y, 4: max z).
+const BOX_FACES: [(BoxFace, [u8; 4]); 6] = [
+    (BoxFace::XMin, [0, 2, 6, 4]),
+    (BoxFace::XMax, [1, 3, 7, 5]),
+    (BoxFace::YMin, [0, 1, 5, 4]),
+    (BoxFace::YMax, [2, 3, 7, 6]),
+    (BoxFace::Bottom, [0, 1, 3, 2]),
+    (BoxFace::Top, [4, 5, 7, 6]),
+];
+
+/// The corner of the box (lo, hi) that `bits` names.
+fn corner(lo: DVec3, hi: DVec3, bits: u8) -> DVec3 {
+    DVec3::new(
+        if bits & 1 != 0 { hi.x } else { lo.x },
+        if bits & 2 != 0 { hi.y } else { lo.y },
+        if bits & 4 != 0 { hi.z } else { lo.z },
+    )
+}
 
 /// The body-frame triangles of geometry `def`, built as `wall`.
 pub fn triangles(def: &ShapeDef, wall: &Wall) -> Vec<[DVec3; 3]> {
@@ -53,76 +72,11 @@ pub fn triangles(def: &ShapeDef, wall: &Wall) -> Vec<[DVec3; 3]> {
                 DVec3::new(min.0, min.1, min.2),
                 DVec3::new(max.0, max.1, max.2),
             );
-            let corner = |x: bool, y: bool, z: bool| {
-                DVec3::new(
-                    if x { hi.x } else { lo.x },
-                    if y { hi.y } else { lo.y },
-                    if z { hi.z } else { lo.z },
-                )
-            };
-            use crate::schema::BoxFace::*;
-            let faces = [
-                (
-                    XMin,
-                    [
-                        (false, false, false),
-                        (false, true, false),
-                        (false, true, true),
-                        (false, false, true),
-                    ],
-                ),
-                (
-                    XMax,
-                    [
-                        (true, false, false),
-                        (true, true, false),
-                        (true, true, true),
-                        (true, false, true),
-                    ],
-                ),
-                (
-                    YMin,
-                    [
-                        (false, false, false),
-                        (true, false, false),
-                        (true, false, true),
-                        (false, false, true),
-                    ],
-                ),
-                (
-                    YMax,
-                    [
-                        (false, true, false),
-                        (true, true, false),
-                        (true, true, true),
-                        (false, true, true),
-                    ],
-                ),
-                (
-                    Bottom,
-                    [
-                        (false, false, false),
-                        (true, false, false),
-                        (true, true, false),
-                        (false, true, false),
-                    ],
-                ),
-                (
-                    Top,
-                    [
-                        (false, false, true),
-                        (true, false, true),
-                        (true, true, true),
-                        (false, true, true),
-                    ],
-                ),
-            ];
-            for (face, c) in faces {
-                if open.contains(&face) {
-                    continue;
+            for (face, corners) in BOX_FACES {
+                if !open.contains(&face) {
+                    let p = corners.map(|bits| corner(lo, hi, bits));
+                    quad(&mut t, p[0], p[1], p[2], p[3]);
                 }
-                let p = c.map(|(x, y, z)| corner(x, y, z));
-                quad(&mut t, p[0], p[1], p[2], p[3]);
             }
         }
         ShapeDef::Cylinder { radius, height, .. } => ring(&mut t, *radius, 0.0, *radius, *height),

@@ -111,18 +111,7 @@ struct Frame {
 /// nesting are understood; enum variant names are transparent.
 pub fn locate(src: &str, path: &[Seg]) -> Option<(usize, usize)> {
     let chars: Vec<char> = src.chars().collect();
-    let mut pos_of = Vec::with_capacity(chars.len() + 1);
-    let (mut line, mut col) = (1usize, 1usize);
-    for &c in &chars {
-        pos_of.push((line, col));
-        if c == '\n' {
-            line += 1;
-            col = 1;
-        } else {
-            col += 1;
-        }
-    }
-    pos_of.push((line, col));
+    let pos_of = positions(&chars);
     let mut stack: Vec<Frame> = Vec::new();
     let mut best: (usize, Option<(usize, usize)>) = (0, None);
     let mut pending_element = false;
@@ -138,19 +127,8 @@ pub fn locate(src: &str, path: &[Seg]) -> Option<(usize, usize)> {
     let mut i = 0;
     while i < chars.len() {
         let c = chars[i];
-        // comments
-        if c == '/' && chars.get(i + 1) == Some(&'/') {
-            while i < chars.len() && chars[i] != '\n' {
-                i += 1;
-            }
-            continue;
-        }
-        if c == '/' && chars.get(i + 1) == Some(&'*') {
-            i += 2;
-            while i + 1 < chars.len() && !(chars[i] == '*' && chars[i + 1] == '/') {
-                i += 1;
-            }
-            i += 2;
+        if let Some(after) = skip_comment(&chars, i) {
+            i = after;
             continue;
         }
         if c.is_whitespace() {
@@ -166,23 +144,10 @@ pub fn locate(src: &str, path: &[Seg]) -> Option<(usize, usize)> {
         match c {
             '"' => {
                 let start = i;
-                i += 1;
-                let mut text = String::new();
-                while i < chars.len() && chars[i] != '"' {
-                    if chars[i] == '\\' {
-                        i += 1;
-                    }
-                    if i < chars.len() {
-                        text.push(chars[i]);
-                    }
-                    i += 1;
-                }
-                i += 1;
+                let text;
+                (text, i) = quoted(&chars, i);
                 // a map key: "name":
-                let mut j = i;
-                while j < chars.len() && chars[j].is_whitespace() {
-                    j += 1;
-                }
+                let j = non_space(&chars, i);
                 if chars.get(j) == Some(&':') {
                     if let Some(top) = stack.last_mut() {
                         if top.close == '}' {
@@ -197,14 +162,7 @@ pub fn locate(src: &str, path: &[Seg]) -> Option<(usize, usize)> {
                 continue;
             }
             '\'' => {
-                i += 1;
-                while i < chars.len() && chars[i] != '\'' {
-                    if chars[i] == '\\' {
-                        i += 1;
-                    }
-                    i += 1;
-                }
-                i += 1;
+                i = quoted(&chars, i).1;
                 continue;
             }
             '(' | '{' => stack.push(Frame {
@@ -240,10 +198,7 @@ pub fn locate(src: &str, path: &[Seg]) -> Option<(usize, usize)> {
                     ident.push(chars[i]);
                     i += 1;
                 }
-                let mut j = i;
-                while j < chars.len() && chars[j].is_whitespace() {
-                    j += 1;
-                }
+                let j = non_space(&chars, i);
                 if chars.get(j) == Some(&':') && chars.get(j + 1) != Some(&':') {
                     if let Some(top) = stack.last_mut() {
                         if top.close == ')' {
@@ -262,6 +217,72 @@ pub fn locate(src: &str, path: &[Seg]) -> Option<(usize, usize)> {
         i += 1;
     }
     best.1
+}
+
+/// (line, column), 1-based, of every character and of the end.
+fn positions(chars: &[char]) -> Vec<(usize, usize)> {
+    let mut pos_of = Vec::with_capacity(chars.len() + 1);
+    let (mut line, mut col) = (1usize, 1usize);
+    for &c in chars {
+        pos_of.push((line, col));
+        if c == '\n' {
+            line += 1;
+            col = 1;
+        } else {
+            col += 1;
+        }
+    }
+    pos_of.push((line, col));
+    pos_of
+}
+
+/// The index after the comment starting at `i` (`//` to the end of the line, or `/* … */`).
+fn skip_comment(chars: &[char], mut i: usize) -> Option<usize> {
+    if chars.get(i) != Some(&'/') {
+        return None;
+    }
+    match chars.get(i + 1) {
+        Some('/') => {
+            while i < chars.len() && chars[i] != '\n' {
+                i += 1;
+            }
+            Some(i)
+        }
+        Some('*') => {
+            i += 2;
+            while i + 1 < chars.len() && !(chars[i] == '*' && chars[i + 1] == '/') {
+                i += 1;
+            }
+            Some(i + 2)
+        }
+        _ => None,
+    }
+}
+
+/// The text of the string or character literal opening at `i` (escapes taken literally) and the
+/// index after its closing quote.
+fn quoted(chars: &[char], mut i: usize) -> (String, usize) {
+    let quote = chars[i];
+    i += 1;
+    let mut text = String::new();
+    while i < chars.len() && chars[i] != quote {
+        if chars[i] == '\\' {
+            i += 1;
+        }
+        if i < chars.len() {
+            text.push(chars[i]);
+        }
+        i += 1;
+    }
+    (text, i + 1)
+}
+
+/// The first index at or after `j` that is not whitespace.
+fn non_space(chars: &[char], mut j: usize) -> usize {
+    while j < chars.len() && chars[j].is_whitespace() {
+        j += 1;
+    }
+    j
 }
 
 #[cfg(test)]

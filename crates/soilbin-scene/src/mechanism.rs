@@ -163,9 +163,50 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
             }
             at(&f, e.to_string())
         })?;
-    // the arm's shape is for particle contact; the kinematics need only L and Φ0, but a bad shape is
-    // reported now, not when a co-simulation first needs it
-    let arm_mesh = match &d.arm.shape {
+    let arm_mesh = arm_mesh(lm, &at)?;
+    let params = TrainParams {
+        curve,
+        center_angle: center_angle_deg.to_radians(),
+        c_side: 1.0,
+        sun_phase: sun_phase_deg.to_radians(),
+        arm_length: d.arm.length,
+        arm_install_angle: d.arm.install_angle_deg.to_radians(),
+        carrier_offset: 0.0,
+        center_distance: None,
+    };
+    let train = GearTrain::new(params).map_err(|e| {
+        let f: &[&str] = match e.what.as_str() {
+            "center_angle_deg" => &["gears", "center_angle_deg"],
+            "arm length" => &["arm", "length"],
+            _ => &["gears"],
+        };
+        at(f, e.to_string())
+    })?;
+    let (mass, planet_mass) = mass_model(lm, face_width, &at)?;
+    let alpha = pressure_angle_deg.unwrap_or(20.0).to_radians();
+    let solver = KinetoStatics::new(train, mass, alpha)
+        .map_err(|e| at(&["gears", "pressure_angle_deg"], e.to_string()))?;
+    let drive = drive(d, &at)?;
+    Ok(MechanismModel {
+        params,
+        solver,
+        speed_rpm: d.speed_rpm,
+        start_angle: d.start_angle_deg.to_radians(),
+        arm_mesh,
+        drive,
+        two_way: matches!(d.coupling, CouplingDef::TwoWay),
+        planet_mass,
+    })
+}
+
+/// An error at fields (relative to the mechanism block) of a mechanism file.
+type At<'a> = dyn Fn(&[&str], String) -> SceneError + 'a;
+
+/// The arm's surface in the arm frame: for particle contact. The kinematics need only L and Φ0, but
+/// a bad shape is reported when the file is read, not when a co-simulation first needs it.
+fn arm_mesh(lm: &LoadedMechanism, at: &At) -> Result<Vec<[glam::DVec3; 3]>, SceneError> {
+    let d = &lm.def;
+    Ok(match &d.arm.shape {
         ArmShapeDef::Parametric { width, claw_length } => {
             let arm = soilbin_mech::ParametricArm::new(d.arm.length, *width, *claw_length)
                 .map_err(|e| at(&["arm", "shape"], e.to_string()))?;
@@ -185,25 +226,17 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
                 .map_err(|e| at(&["arm", "shape"], e.to_string()))?;
             soilbin_dem::WallShape::triangles(&mesh).unwrap_or_default()
         }
-    };
-    let params = TrainParams {
-        curve,
-        center_angle: center_angle_deg.to_radians(),
-        c_side: 1.0,
-        sun_phase: sun_phase_deg.to_radians(),
-        arm_length: d.arm.length,
-        arm_install_angle: d.arm.install_angle_deg.to_radians(),
-        carrier_offset: 0.0,
-        center_distance: None,
-    };
-    let train = GearTrain::new(params).map_err(|e| {
-        let f: &[&str] = match e.what.as_str() {
-            "center_angle_deg" => &["gears", "center_angle_deg"],
-            "arm length" => &["arm", "length"],
-            _ => &["gears"],
-        };
-        at(f, e.to_string())
-    })?;
+    })
+}
+
+/// The mass model of the `masses` block over the defaults, each value checked; and the planet gear's
+/// share of body 3 for the multibody.
+fn mass_model(
+    lm: &LoadedMechanism,
+    face_width: Option<f64>,
+    at: &At,
+) -> Result<(MassModel, f64), SceneError> {
+    let d = &lm.def;
     let dm = MassModel::default();
     let ms = d.masses.clone().unwrap_or_default();
     let mass = MassModel {
@@ -247,10 +280,12 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
             ),
         ));
     }
-    let alpha = pressure_angle_deg.unwrap_or(20.0).to_radians();
-    let solver = KinetoStatics::new(train, mass, alpha)
-        .map_err(|e| at(&["gears", "pressure_angle_deg"], e.to_string()))?;
-    let drive = match d.drive {
+    Ok((mass, planet_mass))
+}
+
+/// The carrier drive as (torque/speed slope, torque limit).
+fn drive(d: &MechanismDef, at: &At) -> Result<(f64, f64), SceneError> {
+    Ok(match d.drive {
         DriveDef::Kinematic => (KINEMATIC_DRIVE_DAMPING, f64::MAX),
         DriveDef::Velocity {
             damping,
@@ -270,15 +305,5 @@ pub fn mechanism_model(lm: &LoadedMechanism) -> Result<MechanismModel, SceneErro
             }
             (damping, max_torque)
         }
-    };
-    Ok(MechanismModel {
-        params,
-        solver,
-        speed_rpm: d.speed_rpm,
-        start_angle: d.start_angle_deg.to_radians(),
-        arm_mesh,
-        drive,
-        two_way: matches!(d.coupling, CouplingDef::TwoWay),
-        planet_mass,
     })
 }
