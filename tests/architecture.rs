@@ -242,3 +242,134 @@ fn docs_name_only_files_that_exist() {
         missing.join("\n")
     );
 }
+
+/// A crate's modules by path (`["build", "materials"]`) and the file that holds each.
+fn modules(src: &Path) -> BTreeMap<Vec<String>, PathBuf> {
+    let mut files = Vec::new();
+    rust_files(src, &mut files);
+    files
+        .into_iter()
+        .map(|f| {
+            let rel = f.strip_prefix(src).unwrap();
+            let mut segs: Vec<String> = rel
+                .components()
+                .map(|c| {
+                    c.as_os_str()
+                        .to_string_lossy()
+                        .trim_end_matches(".rs")
+                        .to_string()
+                })
+                .collect();
+            if matches!(
+                segs.last().map(String::as_str),
+                Some("mod" | "lib" | "main")
+            ) {
+                segs.pop();
+            }
+            (segs, f)
+        })
+        .collect()
+}
+
+/// The modules a file's code names through `crate::…` or `super::…`, as module paths (the longest
+/// prefix of the named path that is a module).
+fn named_modules(
+    text: &str,
+    me: &[String],
+    mods: &BTreeMap<Vec<String>, PathBuf>,
+) -> Vec<Vec<String>> {
+    let code = text.split("#[cfg(test)]").next().unwrap_or("");
+    let mut out = Vec::new();
+    for line in code.lines().map(|l| l.split("//").next().unwrap_or("")) {
+        for (start, base) in [
+            ("crate::", Vec::new()),
+            ("super::", {
+                let mut p = me.to_vec();
+                p.pop();
+                p
+            }),
+        ] {
+            for (k, _) in line.match_indices(start) {
+                let before = line[..k].chars().last();
+                if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+                    continue;
+                }
+                let mut path = base.clone();
+                let rest = &line[k + start.len()..];
+                for seg in rest.split("::") {
+                    let ident: String = seg
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_')
+                        .collect();
+                    if ident.is_empty() || ident.len() != seg.len() && !seg.starts_with(&ident) {
+                        break;
+                    }
+                    path.push(ident.clone());
+                    if ident.len() != seg.len() {
+                        break;
+                    }
+                }
+                while !path.is_empty() && !mods.contains_key(&path) {
+                    path.pop();
+                }
+                out.push(path);
+            }
+        }
+    }
+    out
+}
+
+/// No two modules of a crate import each other, directly or round a loop (a module using its own
+/// parent or children is its own business).
+#[test]
+fn no_import_circles_between_modules() {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root().join("crates"))
+        .unwrap()
+        .map(|e| e.unwrap().path().join("src"))
+        .collect();
+    dirs.push(root().join("src"));
+    let mut circles = Vec::new();
+    for src in dirs {
+        let mods = modules(&src);
+        let related = |a: &[String], b: &[String]| a.starts_with(b) || b.starts_with(a);
+        let mut edges: BTreeMap<Vec<String>, Vec<Vec<String>>> = BTreeMap::new();
+        for (me, file) in &mods {
+            let text = std::fs::read_to_string(file).unwrap();
+            let mut to: Vec<Vec<String>> = named_modules(&text, me, &mods)
+                .into_iter()
+                .filter(|m| !related(me, m))
+                .collect();
+            to.sort();
+            to.dedup();
+            edges.insert(me.clone(), to);
+        }
+        // a depth-first search from every module for a path back to it
+        for start in edges.keys() {
+            let mut stack = vec![(start.clone(), vec![start.join("::")])];
+            let mut seen = std::collections::BTreeSet::new();
+            while let Some((m, trail)) = stack.pop() {
+                for next in edges.get(&m).into_iter().flatten() {
+                    if next == start {
+                        circles.push(format!(
+                            "{}: {} → {}",
+                            src.display(),
+                            trail.join(" → "),
+                            start.join("::")
+                        ));
+                    } else if seen.insert(next.clone()) {
+                        let mut t = trail.clone();
+                        t.push(next.join("::"));
+                        stack.push((next.clone(), t));
+                    }
+                }
+            }
+        }
+    }
+    circles.sort();
+    circles.dedup();
+    assert!(
+        circles.is_empty(),
+        "import circles:\n{}",
+        circles.join("\n")
+    );
+}

@@ -6,7 +6,8 @@ mod common;
 use common::*;
 use glam::DVec3;
 use soilbin_dem::contact::{evaluate, jkr, ContactInput};
-use soilbin_dem::material::{effective_youngs, PairParams};
+use soilbin_dem::material::effective_youngs;
+use soilbin_dem::PairParams;
 use soilbin_dem::*;
 use std::f64::consts::PI;
 

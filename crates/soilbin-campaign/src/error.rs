@@ -1,6 +1,5 @@
 //! The errors of runs and campaigns to files: each names the file or the trial and says what to do.
 
-use crate::calibration::CalibrationError;
 use soilbin_cosim::trial::TrialError;
 use soilbin_cosim::CosimError;
 use soilbin_log::{CsvError, LogError, PlotError};
@@ -120,23 +119,4 @@ pub enum ReportError {
     /// The plot cannot be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
-}
-
-/// A campaign on this machine could not finish.
-#[derive(Debug, thiserror::Error)]
-pub enum CampaignError {
-    /// The output folder cannot be made.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The folder.
-        path: PathBuf,
-        /// The system's reason.
-        source: std::io::Error,
-    },
-    /// The calibration failed.
-    #[error(transparent)]
-    Calibration(#[from] CalibrationError<TrialRunError>),
-    /// The outputs could not be written.
-    #[error(transparent)]
-    Report(#[from] ReportError),
 }

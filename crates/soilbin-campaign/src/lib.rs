@@ -31,6 +31,7 @@ pub mod responses;
 pub mod scene_run;
 pub mod sink;
 
-pub use error::{CampaignError, CompareError, MechanismRunError, SetupError, TrialRunError};
+pub use calibration::CampaignError;
+pub use error::{CompareError, MechanismRunError, SetupError, TrialRunError};
 pub use scene_run::{open_scene, Outcome, RunOptions, SceneRun, SceneSetup};
 pub use sink::McapSink;

@@ -1,7 +1,7 @@
 //! The arm moved by the analytic kinematics of the gear train at a constant carrier speed, and the
 //! soil's resistance on it in the mechanism's axes.
 
-use crate::frame::MechanismFrame;
+use crate::frame::{MechanismFrame, SoilResistance};
 use glam::{DQuat, DVec3};
 use soilbin_dem::{Pose, Wrench};
 use soilbin_mech::{GearTrain, TrainState};
@@ -35,17 +35,6 @@ pub struct ArmState {
     pub angular_velocity: DVec3,
     /// The train's state at this angle.
     pub train: TrainState,
-}
-
-/// `/soil_resistance`: the particles' action on the arm in the mechanism's axes.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SoilResistance {
-    /// Carrier angle (deg, in [0, 360)).
-    pub carrier_angle_deg: f64,
-    /// Force along the mechanism's x, y (up) and z (carrier axis) (N).
-    pub force: [f64; 3],
-    /// Moment about the planet axis B, counter-clockwise positive (N·m).
-    pub torque_about_b: f64,
 }
 
 impl KinematicArm {

@@ -15,9 +15,9 @@
 //! particle–wall forces). The first exchange has only the set-up wrench at t_0 and gives it the
 //! whole first interval.
 
-use crate::arm::SoilResistance;
 use crate::error::CosimError;
 use crate::frame::MechanismFrame;
+use crate::frame::SoilResistance;
 use glam::{DQuat, DVec3};
 use soilbin_dem::{Pose, Simulation, WallId, Wrench};
 use soilbin_mech::{ArmLoad, MultibodyMechanism, MultibodyState};

@@ -7,9 +7,10 @@
 //! [`crate::coupling`]). Between steps it reports the mechanism's state: the soil resistance in the
 //! mechanism's axes and a [`MechanismSample`] with the kineto-static loads under it.
 
-use crate::arm::{KinematicArm, SoilResistance};
+use crate::arm::KinematicArm;
 use crate::coupling::{Coupling, TwoWayArm};
 use crate::error::DriveError;
+use crate::frame::SoilResistance;
 use glam::DVec3;
 use soilbin_dem::{Simulation, WallId};
 use soilbin_mech::{KinetoStatics, MechanismSample};

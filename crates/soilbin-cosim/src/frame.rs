@@ -1,7 +1,6 @@
 //! The mechanism's plane in the world: origin O, in-plane x and up, and the carrier axis; the soil's
-//! wrench on the arm expressed in these axes.
+//! wrench on the arm expressed in these axes ([`SoilResistance`]).
 
-use crate::arm::SoilResistance;
 use crate::error::CosimError;
 use glam::{DMat3, DQuat, DVec3};
 use soilbin_dem::Wrench;
@@ -66,4 +65,15 @@ impl MechanismFrame {
             torque_about_b: w.torque.dot(self.e_axis),
         }
     }
+}
+
+/// `/soil_resistance`: the particles' action on the arm in the mechanism's axes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SoilResistance {
+    /// Carrier angle (deg, in [0, 360)).
+    pub carrier_angle_deg: f64,
+    /// Force along the mechanism's x, y (up) and z (carrier axis) (N).
+    pub force: [f64; 3],
+    /// Moment about the planet axis B, counter-clockwise positive (N·m).
+    pub torque_about_b: f64,
 }

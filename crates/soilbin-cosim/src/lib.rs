@@ -46,10 +46,10 @@ pub mod run;
 pub mod sink;
 pub mod trial;
 
-pub use arm::{ArmState, KinematicArm, SoilResistance};
+pub use arm::{ArmState, KinematicArm};
 pub use drive::{ArmDrive, KinematicDrive, NoArm, TwoWayDrive};
 pub use error::{CosimError, DriveError, RunError, SinkError};
-pub use frame::MechanismFrame;
+pub use frame::{MechanismFrame, SoilResistance};
 pub use run::{
     Extremes, Finished, OutputPlan, Progress, ResistancePeaks, Run, RunReport, StopFlag,
 };

@@ -4,8 +4,8 @@
 //!
 //! Every method has a default that ignores the record, so a sink implements only what it needs.
 
-use crate::arm::SoilResistance;
 use crate::error::SinkError;
+use crate::frame::SoilResistance;
 use glam::DVec3;
 use soilbin_dem::{Particles, Simulation, Wall, Wrench};
 use soilbin_mech::MechanismSample;

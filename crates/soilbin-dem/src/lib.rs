@@ -53,9 +53,10 @@ pub use contact::{
     ContactHistory, ContactLaw, FrictionCap, JkrLifecycle, NormalModel, RollingModel, SlipSpring,
     TangentialModel,
 };
+pub use contact::{PairParams, PairTable};
 pub use error::{DemError, DemResult, Instability, InstabilityCause, ParameterError};
 pub use factory::{Amount, Factory, FactoryState, RadiusDistribution, Region, Rng, Schedule};
-pub use material::{Interaction, Material, MaterialId, MaterialSet, PairParams};
+pub use material::{Interaction, Material, MaterialId, MaterialSet};
 pub use particles::{ParticleSpec, Particles};
 pub use sim::{Diagnostics, Model, SimState, Simulation, SimulationBuilder, StageTimes, WallState};
 pub use timestep::{TimeStep, TimeStepInfo};

@@ -8,8 +8,8 @@
 //!    torque, then v^{n+1} = v^{n+½} + (Δt/2)F^{n+1}/m.
 
 use crate::contact::rolling::standard_torque;
+use crate::contact::PairTable;
 use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
-use crate::material::PairTable;
 use crate::neighbor::{Neighbours, PairOutput, RowTotal, WallOutput, ROW_CHUNK};
 use crate::particles::Particles;
 use crate::wall::{SurfacePoint, Wall, Wrench};

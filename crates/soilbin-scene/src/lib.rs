@@ -4,8 +4,9 @@
 //! The engine (`soilbin-dem`) never touches files; this crate turns files into engine objects and
 //! reports problems with the file name, line, column and field path, rustc-style. Its rooms:
 //! [`parse`] (RON into the schema, with spans), [`load`] (a scene and its material includes),
-//! [`build`] (checking and building the engine and the mechanism), [`mechanism`] (the mechanism
-//! block), [`schema`], [`stl`], [`draw`] (geometry as triangles for the log).
+//! [`values`] (materials and interactions checked by the engine's rules), [`build`] (checking and
+//! building the engine and the mechanism), [`mechanism`] (the mechanism block), [`schema`], [`stl`],
+//! [`draw`] (geometry as triangles for the log).
 //!
 //! A scene run from Rust, here with the records kept in memory:
 //!
@@ -34,6 +35,7 @@ pub mod mechanism;
 pub mod parse;
 pub mod schema;
 pub mod stl;
+pub mod values;
 
 pub use build::{build, Built, SceneMechanism, TwoWaySetup, RPM};
 pub use error::{locate, SceneError, Seg};

@@ -1,10 +1,10 @@
 //! Reading a scene file: its text, the parsed scene and the material files it includes, merged and
 //! checked in their own files.
 
-use crate::build::materials::{interaction, material};
 use crate::error::{key, SceneError, Seg};
 use crate::parse::{parse, parse_as};
 use crate::schema::{MaterialsFile, Scene};
+use crate::values::{interaction, material};
 use std::path::{Path, PathBuf};
 
 /// A scene as read from its file.

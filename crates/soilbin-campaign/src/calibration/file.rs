@@ -2,7 +2,7 @@
 //! the funnel trial and the surface-energy levels, read and checked with the file, line, column and
 //! field of every mistake.
 
-use super::funnel::mean_radius;
+use super::radii::mean_radius;
 use serde::{Deserialize, Serialize};
 use soilbin_scene::error::{key, Seg};
 use soilbin_scene::parse_as;

@@ -1,6 +1,5 @@
 //! The funnel trial's scene: the generator that turns a campaign's trial into a complete,
-//! self-contained scene for one (surface energy, seed), and the radius statistics it sizes the
-//! funnel and checks the outlet with.
+//! self-contained scene for one (surface energy, seed).
 //!
 //! The generated trial (all lengths from the campaign, z up, plate top at z = 0):
 //! - `funnel`: a cone frustum from the outlet (diameter `outlet_diameter`, `outlet_height` above the
@@ -15,49 +14,10 @@
 //!   collar, settling into the closed funnel.
 
 use super::file::{LoadedCampaign, TrialDef};
+use super::radii::{max_radius, mean_cube};
 use soilbin_scene::schema::{
-    FactoryDef, GeometryDef, MotionDef, Output, RadiusDef, RegionDef, Scene, ShapeDef, Time,
+    FactoryDef, GeometryDef, MotionDef, Output, RegionDef, Scene, ShapeDef, Time,
 };
-
-/// The mean radius of a distribution (m), by count for the parametric ones, by mass fraction for a
-/// table.
-pub fn mean_radius(r: &RadiusDef) -> f64 {
-    match r {
-        RadiusDef::Fixed(x) => *x,
-        RadiusDef::Uniform { min, max } => 0.5 * (min + max),
-        RadiusDef::Normal { mean, .. } => *mean,
-        RadiusDef::Table(t) => {
-            let w: f64 = t.iter().map(|c| c.1).sum();
-            t.iter().map(|c| c.0 * c.1).sum::<f64>() / w.max(1e-300)
-        }
-    }
-}
-
-/// The largest radius of a distribution (m).
-pub fn max_radius(r: &RadiusDef) -> f64 {
-    match r {
-        RadiusDef::Fixed(x) => *x,
-        RadiusDef::Uniform { max, .. } | RadiusDef::Normal { max, .. } => *max,
-        RadiusDef::Table(t) => t.iter().map(|c| c.0).fold(0.0, f64::max),
-    }
-}
-
-/// The mean of r³ of a distribution (m³).
-fn mean_cube(r: &RadiusDef) -> f64 {
-    match r {
-        RadiusDef::Fixed(x) => x.powi(3),
-        RadiusDef::Uniform { min, max } if max > min => {
-            (max.powi(4) - min.powi(4)) / (4.0 * (max - min))
-        }
-        RadiusDef::Uniform { min, .. } => min.powi(3),
-        RadiusDef::Normal { mean, std, .. } => mean.powi(3) + 3.0 * mean * std * std,
-        RadiusDef::Table(t) => {
-            // mass fractions: the number of each class ∝ fraction / r³
-            let n: f64 = t.iter().map(|c| c.1 / c.0.powi(3)).sum();
-            t.iter().map(|c| c.1).sum::<f64>() / n.max(1e-300)
-        }
-    }
-}
 
 /// The heights of the trial's parts (m): (outlet, funnel top, collar top).
 pub fn trial_heights(t: &TrialDef) -> (f64, f64, f64) {

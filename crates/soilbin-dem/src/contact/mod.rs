@@ -17,15 +17,16 @@
 
 pub mod hertz;
 pub mod jkr;
+pub mod params;
 pub mod rolling;
 pub mod tangential;
 
 pub use jkr::JkrLifecycle;
+pub use params::{PairParams, PairTable};
 pub use rolling::RollingModel;
 pub use tangential::SlipSpring;
 
 use crate::error::{DemError, DemResult};
-use crate::material::PairParams;
 use glam::DVec3;
 use jkr::JkrConstants;
 use serde::{Deserialize, Serialize};

@@ -4,9 +4,10 @@
 
 use super::{Model, Simulation, StageTimes};
 use crate::contact::ContactLaw;
+use crate::contact::PairTable;
 use crate::error::{DemError, DemResult};
 use crate::factory::{Factory, FactoryState};
-use crate::material::{effective_youngs, MaterialSet, PairTable};
+use crate::material::{effective_youngs, MaterialSet};
 use crate::neighbor::Neighbours;
 use crate::particles::{ParticleSpec, Particles};
 use crate::timestep::{self, TimeStep, TimeStepInfo};

@@ -12,9 +12,10 @@ pub use diagnostics::Diagnostics;
 pub use state::{SimState, WallState};
 
 use crate::contact::ContactLaw;
+use crate::contact::PairTable;
 use crate::error::{DemError, DemResult, Instability, InstabilityCause};
 use crate::factory::{Factory, FactoryState};
-use crate::material::{MaterialSet, PairTable};
+use crate::material::MaterialSet;
 use crate::neighbor::Neighbours;
 use crate::particles::Particles;
 use crate::step::{self, ForceContext};
