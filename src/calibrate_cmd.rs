@@ -2,7 +2,6 @@
 //! bar over the campaign's simulated time.
 
 use crate::CliError;
-use indicatif::{ProgressBar, ProgressStyle};
 use soilbin_campaign::calibration::file::load_campaign;
 use soilbin_campaign::calibration::report::summary;
 use soilbin_campaign::calibration::run_campaign;
@@ -11,18 +10,7 @@ use std::path::Path;
 /// `soilbin calibrate CAMPAIGN`.
 pub fn calibrate(campaign: &Path, quiet: bool) -> Result<(), CliError> {
     let c = load_campaign(campaign).map_err(CliError::scene)?;
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(0);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% trials of the campaign (simulated time, at most) ETA {eta}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    };
+    let bar = crate::progress_bar(quiet, "trials of the campaign (simulated time, at most)");
     // microseconds of simulated time
     let o = run_campaign(&c, &|done, planned| {
         bar.set_length((planned * 1e6) as u64);

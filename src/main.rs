@@ -8,6 +8,7 @@ mod replay_cmd;
 mod run_cmd;
 
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -36,6 +37,20 @@ impl CliError {
     pub fn scene(e: soilbin_scene::SceneError) -> Self {
         CliError::Input(e.to_string())
     }
+}
+
+/// A progress bar with elapsed time, percentage, `what` and the ETA; hidden when `quiet`.
+pub fn progress_bar(quiet: bool, what: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(0);
+    let template =
+        format!("{{spinner}} [{{elapsed_precise}}] {{bar:40}} {{percent:>3}}% {what} ETA {{eta}}");
+    b.set_style(
+        ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b
 }
 
 #[derive(Parser)]

@@ -2,7 +2,6 @@
 //! what it derives printed.
 
 use crate::CliError;
-use indicatif::{ProgressBar, ProgressStyle};
 use soilbin_campaign::scene_run::{open_scene, RunOptions, SceneRun, SceneSetup};
 use std::path::{Path, PathBuf};
 
@@ -37,18 +36,7 @@ pub fn run(
     })?;
     let stop = run.stop_flag();
     let _ = ctrlc::set_handler(move || stop.raise());
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new(0);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% t = {msg} ETA {eta}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    };
+    let bar = crate::progress_bar(quiet, "t = {msg}");
     let first_step = run.sim().step_count();
     let o = run
         .run(&mut |p| {

@@ -314,6 +314,15 @@ fn lowest_arched(arched: &[ArchedTrial]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The trials below surface energy `stuck` (the levels the funnel can measure).
+fn below<T: Observation>(trials: &[Trial<T>], stuck: f64) -> Vec<Trial<T>> {
+    trials
+        .iter()
+        .filter(|t| t.request.surface_energy < stuck)
+        .cloned()
+        .collect()
+}
+
 /// What the bracket search does next.
 enum Step {
     /// Calibrated: the fit, γ and its uncertainty.
@@ -332,12 +341,7 @@ fn next_step<T: Observation, E: std::error::Error + 'static>(
     target: f64,
 ) -> Result<Step, CalibrationError<E>> {
     let stuck = lowest_arched(arched);
-    let usable: Vec<Trial<T>> = trials
-        .iter()
-        .filter(|t| t.request.surface_energy < stuck)
-        .cloned()
-        .collect();
-    let levels = levels_of(&usable);
+    let levels = levels_of(&below(trials, stuck));
     let below_stuck = |top: f64| {
         if top <= 0.0 {
             0.25 * stuck
@@ -370,13 +374,7 @@ fn not_bracketed<T: Observation, E: std::error::Error + 'static>(
     lab_mean: f64,
     added: u32,
 ) -> CalibrationError<E> {
-    let stuck = lowest_arched(arched);
-    let usable: Vec<Trial<T>> = trials
-        .iter()
-        .filter(|t| t.request.surface_energy < stuck)
-        .cloned()
-        .collect();
-    let measured = levels_of(&usable)
+    let measured = levels_of(&below(trials, lowest_arched(arched)))
         .iter()
         .map(|l| {
             format!(
