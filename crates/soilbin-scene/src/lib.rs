@@ -33,6 +33,7 @@ pub mod error;
 pub mod load;
 pub mod mechanism;
 pub mod parse;
+pub mod paths;
 pub mod schema;
 pub mod stl;
 pub mod values;
