@@ -3,6 +3,7 @@
 //! run failed or was stopped, 2 bad input).
 
 mod calibrate_cmd;
+mod campaign_cmd;
 mod mechanism_cmd;
 mod replay_cmd;
 mod run_cmd;
@@ -130,6 +131,12 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Campaigns of many trials: plan them from a campaign file, run them here or as a Slurm job
+    /// array, see where they stand, analyse their responses.
+    Campaign {
+        #[command(subcommand)]
+        action: campaign_cmd::Action,
+    },
     /// Measure the angle of repose of the heap in a log's particle frame (spec soil-and-repose §2).
     Repose {
         /// The MCAP log.
@@ -189,6 +196,7 @@ fn main() -> ExitCode {
             plot,
         } => mechanism_cmd::compare(&measured, &log, &plot),
         Command::Calibrate { campaign, quiet } => calibrate_cmd::calibrate(&campaign, quiet),
+        Command::Campaign { action } => campaign_cmd::campaign(action),
         Command::Repose {
             log,
             time,

@@ -2,7 +2,7 @@
 //! angle of repose of its heap.
 
 use crate::CliError;
-use soilbin_campaign::responses::{repose_of_log, ResponseError};
+use soilbin_campaign::campaign::responses::{repose_of_log, ResponseError};
 use soilbin_cosim::repose::ReposeOptions;
 use std::path::{Path, PathBuf};
 

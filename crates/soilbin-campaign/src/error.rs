@@ -120,3 +120,53 @@ pub enum ReportError {
     #[error(transparent)]
     Plot(#[from] PlotError),
 }
+
+/// A campaign directory that cannot be planned, run or read.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// A file or folder cannot be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The system's reason.
+        source: std::io::Error,
+    },
+    /// The manifest is unreadable.
+    #[error("{}: not a campaign manifest: {reason}", path.display())]
+    Manifest {
+        /// The manifest file.
+        path: PathBuf,
+        /// The parser's words.
+        reason: String,
+    },
+    /// The folder holds a campaign already.
+    #[error("{} holds a campaign already (its manifest.json): plan into a new folder, or `campaign run` this one", .0.display())]
+    Exists(PathBuf),
+    /// The template scene (or the copied campaign file) is wrong.
+    #[error("{0}")]
+    Template(Box<SceneError>),
+    /// A parameter's path does not lead to a number of the template.
+    #[error("{0}")]
+    Path(Box<SceneError>),
+    /// A trial scene cannot be written.
+    #[error("{}: the trial scene cannot be written: {reason}", path.display())]
+    Scene {
+        /// The scene file.
+        path: PathBuf,
+        /// The writer's words.
+        reason: String,
+    },
+    /// A trial's scene is refused (a parameter value outside what the engine accepts).
+    #[error("trial {0}: {1}")]
+    Trial(String, Box<SceneError>),
+    /// No such trial.
+    #[error("no trial {0}: the campaign has {1} (0 … {1} − 1)")]
+    NoTrial(usize, usize),
+    /// A trial's run cannot start.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// A trial's log cannot be written or read.
+    #[error("{0}")]
+    Log(String),
+}

@@ -22,16 +22,16 @@
 #![warn(missing_docs)]
 
 pub mod calibration;
+pub mod campaign;
 pub mod compare;
 pub mod error;
 pub mod info;
 pub mod mechanism_run;
 pub mod plots;
-pub mod responses;
 pub mod scene_run;
 pub mod sink;
 
 pub use calibration::CampaignError;
-pub use error::{CompareError, MechanismRunError, SetupError, TrialRunError};
+pub use error::{CompareError, MechanismRunError, PlanError, SetupError, TrialRunError};
 pub use scene_run::{open_scene, Outcome, RunOptions, SceneRun, SceneSetup};
 pub use sink::McapSink;

@@ -174,12 +174,42 @@ pub struct Finished<S> {
     pub sim: Simulation,
 }
 
+/// When records of one kind fall due: at the multiples k × `every` of simulated time (the first step
+/// at or past each), so a run restarted from a checkpoint records at the same steps as the run it
+/// continues; every step without an interval.
+#[derive(Debug, Clone, Copy)]
+struct Schedule {
+    every: Option<f64>,
+    next: f64,
+}
+
+impl Schedule {
+    /// The schedule of a run starting at `t0`; `eps` absorbs rounding of the step times.
+    fn new(every: Option<f64>, t0: f64, eps: f64) -> Self {
+        let mut s = Schedule { every, next: t0 };
+        s.passed(t0, eps);
+        s
+    }
+    /// True when a record is due at time `t`.
+    fn due(&self, t: f64, eps: f64) -> bool {
+        t + eps >= self.next
+    }
+    /// After a record at `t`: the next multiple past it.
+    fn passed(&mut self, t: f64, eps: f64) {
+        self.next = match self.every {
+            Some(e) if e.is_finite() => (((t + eps) / e).floor() + 1.0) * e,
+            Some(_) => f64::INFINITY,
+            None => f64::NEG_INFINITY,
+        };
+    }
+}
+
 /// When the next record of each kind is due.
 #[derive(Debug, Clone, Copy)]
 struct Due {
-    series: f64,
-    frame: f64,
-    checkpoint: f64,
+    series: Schedule,
+    frame: Schedule,
+    checkpoint: Schedule,
 }
 
 /// A run: build it with [`Run::new`], step it with [`Run::step`] or [`Run::run_to_end`], close it with
@@ -210,10 +240,15 @@ impl<S: Sink> Run<S> {
     pub fn new(sim: Simulation, drive: Box<dyn ArmDrive>, sink: S, plan: OutputPlan) -> Self {
         let t0 = sim.time();
         let total_steps = ((plan.end - t0) / sim.dt()).ceil().max(0.0) as u64;
+        let eps = 1e-9 * sim.dt();
         let due = Due {
-            series: t0 + plan.series_every.unwrap_or(0.0),
-            frame: t0 + plan.frame_every,
-            checkpoint: t0 + plan.checkpoint_every.unwrap_or(f64::INFINITY),
+            series: Schedule::new(plan.series_every, t0, eps),
+            frame: Schedule::new(Some(plan.frame_every), t0, eps),
+            checkpoint: Schedule::new(
+                Some(plan.checkpoint_every.unwrap_or(f64::INFINITY)),
+                t0,
+                eps,
+            ),
         };
         Run {
             sim,
@@ -326,27 +361,21 @@ impl<S: Sink> Run<S> {
         }
         let t = self.sim.time();
         let eps = 1e-9 * dt;
-        if t + eps >= self.due.series {
+        if self.due.series.due(t, eps) {
             let r = self.timed(|r| r.record_series());
             self.fail_on(r)?;
-            while self.due.series <= t + eps {
-                self.due.series += self.plan.series_every.unwrap_or(0.0).max(dt);
-            }
+            self.due.series.passed(t, eps);
         }
-        if t + eps >= self.due.frame {
+        if self.due.frame.due(t, eps) {
             let r = self.timed(|r| r.record_frame());
             self.fail_on(r)?;
-            while self.due.frame <= t + eps {
-                self.due.frame += self.plan.frame_every;
-            }
+            self.due.frame.passed(t, eps);
         }
         // the last step's checkpoint is the final one, written by `finish`
-        if t + eps >= self.due.checkpoint && !self.is_done() {
+        if self.due.checkpoint.due(t, eps) && !self.is_done() {
             let r = self.timed(|r| r.sink.checkpoint(&r.sim));
             self.fail_on(r)?;
-            while self.due.checkpoint <= t + eps {
-                self.due.checkpoint += self.plan.checkpoint_every.unwrap_or(f64::INFINITY).max(dt);
-            }
+            self.due.checkpoint.passed(t, eps);
         }
         Ok(())
     }
@@ -356,7 +385,7 @@ impl<S: Sink> Run<S> {
         self.begin()?;
         while !self.is_done() {
             self.step()?;
-            if self.sim.step_count() % 64 == 0 {
+            if self.sim.step_count().is_multiple_of(64) {
                 progress(&self.progress());
             }
         }

@@ -135,14 +135,17 @@ pub fn run_funnel_trial<S: Sink>(
         sim.step()?;
         particle_steps += sim.particles().len() as f64;
         let k = sim.step_count();
-        if k % series == 0 {
+        if k.is_multiple_of(series) {
             sink.diagnostics(&DiagnosticsSample::of(sim, started.elapsed().as_secs_f64()))?;
             progress(sim.time());
         }
-        if k % frame == 0 {
+        if k.is_multiple_of(frame) {
             sink.particles(sim.time(), sim.particles())?;
         }
-        if k % check == 0 && sim.time() > trial.gate_open && at_rest(sim, trial, &mut history) {
+        if k.is_multiple_of(check)
+            && sim.time() > trial.gate_open
+            && at_rest(sim, trial, &mut history)
+        {
             ending = Ending::AtRest;
             break;
         }

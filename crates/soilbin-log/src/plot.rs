@@ -12,7 +12,7 @@ static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// A field of a JSON message by name: `time_s`, or `force_n_z` for the z of the array `force_n`.
-fn field(v: &serde_json::Value, name: &str) -> Option<f64> {
+pub fn field(v: &serde_json::Value, name: &str) -> Option<f64> {
     if let Some(x) = v.get(name).and_then(|x| x.as_f64()) {
         return Some(x);
     }
@@ -269,6 +269,130 @@ where
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
         .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// One bar of a tornado plot: a parameter and the response at its low and high end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bar {
+    /// The parameter.
+    pub label: String,
+    /// The response with the parameter at the low end of its range.
+    pub low: f64,
+    /// The response with the parameter at the high end.
+    pub high: f64,
+}
+
+/// A tornado plot into `out` (.png or .svg): one horizontal bar a parameter from the response at
+/// its low end to the response at its high end, the widest on top, about the response `centre`.
+pub fn tornado(
+    bars: &[Bar],
+    centre: f64,
+    what: &str,
+    out: &Path,
+    title: &str,
+) -> Result<(), PlotError> {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let mut sorted: Vec<&Bar> = bars.iter().collect();
+    sorted.sort_by(|a, b| (a.high - a.low).abs().total_cmp(&(b.high - b.low).abs()));
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let size = (1000, 120 + 60 * sorted.len() as u32);
+    let draw_err = |reason: String| PlotError::Draw {
+        path: out.to_path_buf(),
+        reason,
+    };
+    match ext.as_str() {
+        "png" => draw_tornado(
+            BitMapBackend::new(out, size).into_drawing_area(),
+            &sorted,
+            centre,
+            what,
+            title,
+        )
+        .map_err(draw_err),
+        "svg" => draw_tornado(
+            SVGBackend::new(out, size).into_drawing_area(),
+            &sorted,
+            centre,
+            what,
+            title,
+        )
+        .map_err(draw_err),
+        _ => Err(PlotError::Extension(out.to_path_buf())),
+    }
+}
+
+fn draw_tornado<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    bars: &[&Bar],
+    centre: f64,
+    what: &str,
+    title: &str,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let (mut x0, mut x1) = (centre, centre);
+    for b in bars {
+        x0 = x0.min(b.low.min(b.high));
+        x1 = x1.max(b.low.max(b.high));
+    }
+    let pad = if x1 > x0 { 0.08 * (x1 - x0) } else { 1.0 };
+    let n = bars.len().max(1) as f64;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(220)
+        .build_cartesian_2d((x0 - pad)..(x1 + pad), -0.5..(n - 0.5))
+        .map_err(e)?;
+    let labels: Vec<String> = bars.iter().map(|b| b.label.clone()).collect();
+    chart
+        .configure_mesh()
+        .x_desc(what)
+        .y_labels(bars.len().max(1))
+        .y_label_formatter(&|y| {
+            let k = y.round();
+            if (y - k).abs() < 1e-6 && k >= 0.0 {
+                labels.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .label_style(("sans-serif", 14))
+        .disable_y_mesh()
+        .draw()
+        .map_err(e)?;
+    for (k, b) in bars.iter().enumerate() {
+        let y = k as f64;
+        let (lo, hi) = (b.low.min(b.high), b.low.max(b.high));
+        let colour = if b.high >= b.low {
+            BLUE.mix(0.6)
+        } else {
+            RED.mix(0.6)
+        };
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(lo, y - 0.35), (hi, y + 0.35)],
+                colour.filled(),
+            )))
+            .map_err(e)?;
+    }
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(centre, -0.5), (centre, n - 0.5)],
+            BLACK.stroke_width(1),
+        )))
         .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())

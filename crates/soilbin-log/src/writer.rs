@@ -314,7 +314,8 @@ impl LogWriter {
         self.foxglove(&topic, "foxglove.FrameTransforms", time_s, &msg)
     }
 
-    /// A checkpoint (opaque, versioned bytes from the caller) on `/checkpoint`.
+    /// A checkpoint (opaque, versioned bytes from the caller) on `/checkpoint`. The chunk is closed
+    /// and the file flushed after it, so a run killed any time later leaves a log that holds it.
     pub fn checkpoint(&mut self, time_s: f64, bytes: &[u8]) -> Result<(), LogError> {
         let c = self.channel(
             "/checkpoint",
@@ -323,7 +324,8 @@ impl LogWriter {
             Vec::new,
             crate::checkpoint::ENCODING,
         )?;
-        self.write(c, time_s, bytes)
+        self.write(c, time_s, bytes)?;
+        self.w.flush().map_err(|e| self.err(e))
     }
 
     /// Messages written so far.

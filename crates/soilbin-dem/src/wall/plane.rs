@@ -84,7 +84,7 @@ impl BoxInner {
     fn face(&self, k: u32) -> (usize, f64, f64) {
         // (axis, plane coordinate, inward sign)
         let axis = (k / 2) as usize;
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             (axis, self.min[axis], 1.0)
         } else {
             (axis, self.max[axis], -1.0)

@@ -1,0 +1,355 @@
+//! What `campaign analyse` computes from the finished trials, never running one:
+//! - the responses' table (`analysis/responses.csv`, one row a trial, and `analysis/table.md`);
+//! - for `Sensitivity`: per response, the elasticities at the centre of the ranges,
+//!   E_j = (∂y/∂x_j)(x_j,c / y_c), from a least-squares plane y = b0 + Σ b_j x_j over the design points
+//!   (seeds averaged), with 95 % intervals from the fit's standard errors (Student's t); with a Morris
+//!   design also μ*_j = mean |EE_j| and σ_j = SD(EE_j) of the elementary effects
+//!   EE_j = (y(x + Δe_j) − y(x)) / Δ in fractions of the range (Morris 1991; Campolongo et al. 2007);
+//!   `analysis/sensitivity.md` and a tornado plot a response (`analysis/tornado-<name>.png`).
+
+use super::design::{morris_delta, DesignDef};
+use super::file::{AnalysisDef, CampaignFile};
+use super::plan::Manifest;
+use super::trial::{campaign_of, read_result};
+use crate::calibration::fit::t975;
+use crate::error::PlanError;
+use soilbin_log::plot::{tornado, Bar};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One response's sensitivity to one parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensitivity {
+    /// The parameter's label.
+    pub parameter: String,
+    /// Elasticity at the centre, and its 95 % half-interval.
+    pub elasticity: (f64, f64),
+    /// The plane's change of the response over the parameter's range, low to high.
+    pub swing: (f64, f64),
+    /// Morris μ* and σ (fractions of the range), with a Morris design.
+    pub morris: Option<(f64, f64)>,
+}
+
+/// What `analyse` found.
+#[derive(Debug, Clone, Default)]
+pub struct Analysis {
+    /// Trials with a result, of all.
+    pub finished: (usize, usize),
+    /// Per response, its sensitivities (with `Sensitivity`).
+    pub sensitivity: BTreeMap<String, Vec<Sensitivity>>,
+    /// The response at the centre of the ranges, by the plane.
+    pub centre: BTreeMap<String, f64>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Solves the least-squares problem min |X b − y| by the normal equations; returns b and
+/// (XᵀX)⁻¹, or None when singular.
+pub fn least_squares(x: &[Vec<f64>], y: &[f64]) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    let p = x.first()?.len();
+    let mut a = vec![vec![0.0; 2 * p]; p];
+    let mut rhs = vec![0.0; p];
+    for (row, &yi) in x.iter().zip(y) {
+        for i in 0..p {
+            rhs[i] += row[i] * yi;
+            for j in 0..p {
+                a[i][j] += row[i] * row[j];
+            }
+        }
+    }
+    for (i, r) in a.iter_mut().enumerate() {
+        r[p + i] = 1.0;
+    }
+    // Gauss–Jordan with partial pivoting on [XᵀX | I]
+    for c in 0..p {
+        let piv = (c..p).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[piv][c].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(c, piv);
+        let d = a[c][c];
+        for v in a[c].iter_mut() {
+            *v /= d;
+        }
+        for r in 0..p {
+            if r != c {
+                let f = a[r][c];
+                if f != 0.0 {
+                    let pivot_row = a[c].clone();
+                    for (v, pv) in a[r].iter_mut().zip(pivot_row) {
+                        *v -= f * pv;
+                    }
+                }
+            }
+        }
+    }
+    let inv: Vec<Vec<f64>> = a.iter().map(|r| r[p..].to_vec()).collect();
+    let b = (0..p)
+        .map(|i| (0..p).map(|j| inv[i][j] * rhs[j]).sum())
+        .collect();
+    Some((b, inv))
+}
+
+/// Each design point's parameter values and mean response over its seeds (points whose trials all
+/// have the response).
+fn point_means(
+    m: &Manifest,
+    results: &[Option<BTreeMap<String, f64>>],
+    name: &str,
+) -> Vec<(usize, Vec<f64>, f64)> {
+    let mut by_point: BTreeMap<usize, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    for (t, r) in m.trials.iter().zip(results) {
+        if let Some(v) = r.as_ref().and_then(|r| r.get(name)) {
+            let e = by_point
+                .entry(t.point)
+                .or_insert_with(|| (t.values.clone(), vec![]));
+            e.1.push(*v);
+        }
+    }
+    by_point
+        .into_iter()
+        .map(|(k, (x, ys))| (k, x, ys.iter().sum::<f64>() / ys.len() as f64))
+        .collect()
+}
+
+/// The sensitivities of response `name` to every parameter.
+fn sensitivities(
+    c: &CampaignFile,
+    m: &Manifest,
+    results: &[Option<BTreeMap<String, f64>>],
+    name: &str,
+) -> Option<(Vec<Sensitivity>, f64)> {
+    let pts = point_means(m, results, name);
+    let k = c.parameters.len();
+    if pts.len() < k + 2 {
+        return None;
+    }
+    let x: Vec<Vec<f64>> = pts
+        .iter()
+        .map(|(_, v, _)| std::iter::once(1.0).chain(v.iter().copied()).collect())
+        .collect();
+    let y: Vec<f64> = pts.iter().map(|p| p.2).collect();
+    let (b, inv) = least_squares(&x, &y)?;
+    let df = pts.len() - (k + 1);
+    let ss: f64 = x
+        .iter()
+        .zip(&y)
+        .map(|(row, yi)| (yi - row.iter().zip(&b).map(|(a, c)| a * c).sum::<f64>()).powi(2))
+        .sum();
+    let s2 = ss / df as f64;
+    let centre_x: Vec<f64> = c.parameters.iter().map(|q| q.value(0.5)).collect();
+    let y_c = b[0]
+        + centre_x
+            .iter()
+            .zip(&b[1..])
+            .map(|(x, b)| x * b)
+            .sum::<f64>();
+    let morris = morris_effects(c, m, results, name);
+    let out = c
+        .parameters
+        .iter()
+        .enumerate()
+        .map(|(j, q)| {
+            let se = (s2 * inv[j + 1][j + 1]).max(0.0).sqrt();
+            let scale = centre_x[j] / y_c;
+            let (lo, hi) = q.range;
+            Sensitivity {
+                parameter: q.label().to_string(),
+                elasticity: (b[j + 1] * scale, t975(df) * se * scale.abs()),
+                swing: (
+                    y_c + b[j + 1] * (lo - centre_x[j]),
+                    y_c + b[j + 1] * (hi - centre_x[j]),
+                ),
+                morris: morris.as_ref().map(|mm| mm[j]),
+            }
+        })
+        .collect();
+    Some((out, y_c))
+}
+
+/// Morris μ* and σ of every parameter for response `name`, with a Morris design.
+fn morris_effects(
+    c: &CampaignFile,
+    m: &Manifest,
+    results: &[Option<BTreeMap<String, f64>>],
+    name: &str,
+) -> Option<Vec<(f64, f64)>> {
+    let DesignDef::Morris { levels, .. } = c.design else {
+        return None;
+    };
+    let delta = morris_delta(levels);
+    let means: BTreeMap<usize, f64> = point_means(m, results, name)
+        .into_iter()
+        .map(|(k, _, y)| (k, y))
+        .collect();
+    let mut points: BTreeMap<usize, (usize, Option<usize>)> = BTreeMap::new();
+    for t in &m.trials {
+        if let Some((traj, step, moved)) = t.morris {
+            points.insert(t.point, (traj * 1000 + step, moved));
+        }
+    }
+    let mut effects: Vec<Vec<f64>> = vec![vec![]; c.parameters.len()];
+    let ordered: Vec<(usize, (usize, Option<usize>))> = points.into_iter().collect();
+    for w in ordered.windows(2) {
+        let ((p0, _), (p1, (_, moved))) = (w[0], w[1]);
+        if let (Some(i), Some(y0), Some(y1)) = (moved, means.get(&p0), means.get(&p1)) {
+            effects[i].push((y1 - y0) / delta);
+        }
+    }
+    Some(
+        effects
+            .iter()
+            .map(|e| {
+                let n = e.len().max(1) as f64;
+                let mu_star = e.iter().map(|x| x.abs()).sum::<f64>() / n;
+                let mean = e.iter().sum::<f64>() / n;
+                let sd = if e.len() > 1 {
+                    (e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+                } else {
+                    0.0
+                };
+                (mu_star, sd)
+            })
+            .collect(),
+    )
+}
+
+/// Analyses the finished trials of the campaign in `dir` into `dir/analysis/`.
+pub fn analyse(dir: &Path) -> Result<Analysis, PlanError> {
+    let m = Manifest::read(dir)?;
+    let c = campaign_of(dir)?;
+    let out = dir.join("analysis");
+    std::fs::create_dir_all(&out).map_err(|source| PlanError::Io {
+        path: out.clone(),
+        source,
+    })?;
+    let results: Vec<Option<BTreeMap<String, f64>>> = m
+        .trials
+        .iter()
+        .map(|t| {
+            read_result(&dir.join("trials").join(&t.id)).map(|r| {
+                r.responses
+                    .into_iter()
+                    .filter_map(|(k, v)| v.ok().map(|v| (k, v)))
+                    .collect()
+            })
+        })
+        .collect();
+    let mut a = Analysis {
+        finished: (
+            results.iter().filter(|r| r.is_some()).count(),
+            m.trials.len(),
+        ),
+        ..Default::default()
+    };
+    let write = |name: &str, text: &str, files: &mut Vec<PathBuf>| -> Result<(), PlanError> {
+        let p = out.join(name);
+        std::fs::write(&p, text).map_err(|source| PlanError::Io {
+            path: p.clone(),
+            source,
+        })?;
+        files.push(p);
+        Ok(())
+    };
+    write("responses.csv", &responses_csv(&m, &results), &mut a.files)?;
+    if c.analysis == AnalysisDef::Sensitivity {
+        let mut md = format!("# {} — sensitivity\n", m.name);
+        for name in &m.responses {
+            let Some((s, y_c)) = sensitivities(&c, &m, &results, name) else {
+                let _ = writeln!(md, "\n{name}: too few finished design points for a fit");
+                continue;
+            };
+            md.push_str(&sensitivity_table(name, &s, y_c));
+            let plot = out.join(format!("tornado-{name}.png"));
+            let bars: Vec<Bar> = s
+                .iter()
+                .map(|x| Bar {
+                    label: x.parameter.clone(),
+                    low: x.swing.0,
+                    high: x.swing.1,
+                })
+                .collect();
+            tornado(
+                &bars,
+                y_c,
+                name,
+                &plot,
+                &format!("{}: {name} over each range", m.name),
+            )
+            .map_err(|e| PlanError::Log(e.to_string()))?;
+            a.files.push(plot);
+            a.centre.insert(name.clone(), y_c);
+            a.sensitivity.insert(name.clone(), s);
+        }
+        write("sensitivity.md", &md, &mut a.files)?;
+    }
+    Ok(a)
+}
+
+/// One row a trial: index, point, seed, parameters, responses (empty where missing).
+fn responses_csv(m: &Manifest, results: &[Option<BTreeMap<String, f64>>]) -> String {
+    let mut csv = format!(
+        "index,point,seed,{},{}\n",
+        m.parameters.join(","),
+        m.responses.join(",")
+    );
+    for (t, r) in m.trials.iter().zip(results) {
+        let params: Vec<String> = t.values.iter().map(|v| format!("{v}")).collect();
+        let resp: Vec<String> = m
+            .responses
+            .iter()
+            .map(|n| {
+                r.as_ref()
+                    .and_then(|r| r.get(n))
+                    .map(|v| format!("{v}"))
+                    .unwrap_or_default()
+            })
+            .collect();
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{}",
+            t.index,
+            t.point,
+            t.seed,
+            params.join(","),
+            resp.join(",")
+        );
+    }
+    csv
+}
+
+fn sensitivity_table(name: &str, s: &[Sensitivity], y_c: f64) -> String {
+    let mut md = format!(
+        "\n## {name} (at the centre of the ranges: {y_c:.4})\n\n| parameter | elasticity (95 %) | low → high | Morris μ* | Morris σ |\n|---|---|---|---|---|\n"
+    );
+    for x in s {
+        let (mu, sd) = x
+            .morris
+            .map(|(a, b)| (format!("{a:.4}"), format!("{b:.4}")))
+            .unwrap_or(("—".into(), "—".into()));
+        let _ = writeln!(
+            md,
+            "| {} | {:.3} ± {:.3} | {:.4} → {:.4} | {mu} | {sd} |",
+            x.parameter, x.elasticity.0, x.elasticity.1, x.swing.0, x.swing.1
+        );
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn least_squares_recovers_a_plane() {
+        let x: Vec<Vec<f64>> = (0..6)
+            .map(|i| vec![1.0, i as f64, (i * i % 5) as f64])
+            .collect();
+        let y: Vec<f64> = x.iter().map(|r| 2.0 + 3.0 * r[1] - 0.5 * r[2]).collect();
+        let (b, _) = least_squares(&x, &y).unwrap();
+        for (got, want) in b.iter().zip([2.0, 3.0, -0.5]) {
+            assert!((got - want).abs() < 1e-9, "{b:?}");
+        }
+    }
+}

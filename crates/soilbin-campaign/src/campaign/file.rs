@@ -1,0 +1,203 @@
+//! Campaign files (`Campaign(...)`, RON): a template scene, parameters by path with their ranges, a
+//! design, seeds per point, named responses read from each trial's log, and an analysis. Checked
+//! with the file, line, column and field of every mistake, like scenes.
+
+use super::design::DesignDef;
+use super::responses::ResponseDef;
+use serde::{Deserialize, Serialize};
+use soilbin_scene::error::{key, Seg};
+use soilbin_scene::{parse_as, SceneError};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A campaign file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Campaign")]
+pub struct CampaignFile {
+    /// Name, for trial scenes and outputs.
+    pub name: String,
+    /// The scene every trial starts from (relative to the campaign file).
+    pub template: String,
+    /// The parameters varied, each by path into the scene (`docs/scenes.md`, parameter paths).
+    pub parameters: Vec<ParameterDef>,
+    /// Where in the parameter space the trials go.
+    pub design: DesignDef,
+    /// Seeds per design point (the scene's `seed` set to 1, 2, …), default 1.
+    #[serde(default = "one")]
+    pub seeds: u32,
+    /// The seed of the design's own random draws (Latin hypercube, Morris), default 1.
+    #[serde(default = "one_u64")]
+    pub design_seed: u64,
+    /// Named responses read from each finished trial's log.
+    pub responses: BTreeMap<String, ResponseDef>,
+    /// Checkpoints every this many seconds of simulated time in each trial, so a killed trial
+    /// resumes near where it stopped; default: 10 over the trial.
+    #[serde(default)]
+    pub checkpoint_every: Option<f64>,
+    /// What `campaign analyse` computes, default a table of the responses only.
+    #[serde(default)]
+    pub analysis: AnalysisDef,
+}
+
+fn one() -> u32 {
+    1
+}
+fn one_u64() -> u64 {
+    1
+}
+
+/// One parameter: a path into the scene and the range the design spans.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Parameter")]
+pub struct ParameterDef {
+    /// The path (e.g. `interactions[soil,soil].surface_energy`).
+    pub path: String,
+    /// Low and high value, in the field's own unit.
+    pub range: (f64, f64),
+    /// A short name for tables and plots (default: the path).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Spacing over the range, default linear.
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+impl ParameterDef {
+    /// The name shown in tables and plots.
+    pub fn label(&self) -> &str {
+        self.name.as_deref().unwrap_or(&self.path)
+    }
+
+    /// The value at fraction `u` ∈ [0, 1] of the range.
+    pub fn value(&self, u: f64) -> f64 {
+        let (lo, hi) = self.range;
+        match self.scale {
+            Scale::Linear => lo + u * (hi - lo),
+            Scale::Log => (lo.ln() + u * (hi.ln() - lo.ln())).exp(),
+        }
+    }
+}
+
+/// How a parameter's range is spanned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Scale {
+    /// Evenly in the value.
+    #[default]
+    Linear,
+    /// Evenly in the logarithm (both ends positive).
+    Log,
+}
+
+/// What `campaign analyse` computes.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub enum AnalysisDef {
+    /// The responses' table and CSV only.
+    #[default]
+    Table,
+    /// Sensitivity of every response: Morris μ*, σ (with a Morris design) and elasticities at the
+    /// centre from a linear fit, with 95 % intervals; a tornado plot per response.
+    Sensitivity,
+}
+
+/// A campaign file read and checked.
+#[derive(Debug, Clone)]
+pub struct LoadedCampaignFile {
+    /// The file.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// Parsed.
+    pub def: CampaignFile,
+}
+
+impl LoadedCampaignFile {
+    /// An error at the field `path` of this file.
+    pub fn err(&self, path: &[Seg], msg: impl Into<String>) -> SceneError {
+        SceneError::at(&self.path, &self.text, path, msg)
+    }
+
+    /// The template scene's path.
+    pub fn template(&self) -> PathBuf {
+        let t = Path::new(&self.def.template);
+        if t.is_absolute() {
+            t.to_path_buf()
+        } else {
+            self.path.parent().unwrap_or(Path::new("")).join(t)
+        }
+    }
+}
+
+/// Reads and checks a campaign file (the template and the paths are checked by the plan).
+pub fn load_campaign_file(path: &Path) -> Result<LoadedCampaignFile, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        path: String::new(),
+        message: format!("cannot read the campaign file: {e}"),
+        source_line: None,
+    })?;
+    let def: CampaignFile = parse_as(path, &text)?;
+    let c = LoadedCampaignFile {
+        path: path.to_path_buf(),
+        text,
+        def,
+    };
+    let d = &c.def;
+    if d.name.trim().is_empty() {
+        return Err(c.err(&[key("name")], "expected a non-empty name"));
+    }
+    if d.parameters.is_empty() {
+        return Err(c.err(&[key("parameters")], "expected at least one parameter"));
+    }
+    for (k, p) in d.parameters.iter().enumerate() {
+        let here = [key("parameters"), Seg::Index(k), key("range")];
+        let (lo, hi) = p.range;
+        if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+            return Err(c.err(
+                &here,
+                format!("expected a range (low, high) with high > low, found ({lo}, {hi})"),
+            ));
+        }
+        if p.scale == Scale::Log && lo <= 0.0 {
+            return Err(c.err(
+                &here,
+                format!("expected a positive range for a Log scale, found ({lo}, {hi})"),
+            ));
+        }
+        if d.parameters[..k].iter().any(|q| q.path == p.path) {
+            return Err(c.err(
+                &[key("parameters"), Seg::Index(k), key("path")],
+                format!("the path `{}` is given twice", p.path),
+            ));
+        }
+    }
+    if d.seeds == 0 {
+        return Err(c.err(&[key("seeds")], "expected at least 1 seed per point"));
+    }
+    d.design
+        .check(d.parameters.len())
+        .map_err(|m| c.err(&[key("design")], m))?;
+    if d.responses.is_empty() {
+        return Err(c.err(&[key("responses")], "expected at least one response"));
+    }
+    for (name, r) in &d.responses {
+        r.check()
+            .map_err(|m| c.err(&[key("responses"), key(name)], m))?;
+    }
+    if let Some(ce) = d.checkpoint_every {
+        if !(ce > 0.0 && ce.is_finite()) {
+            return Err(c.err(
+                &[key("checkpoint_every")],
+                format!("expected a positive interval (s), found {ce}"),
+            ));
+        }
+    }
+    if d.analysis == AnalysisDef::Sensitivity && d.parameters.len() < 2 && !d.design.is_morris() {
+        return Err(c.err(
+            &[key("analysis")],
+            "expected at least two parameters for a sensitivity analysis",
+        ));
+    }
+    Ok(c)
+}

@@ -1,0 +1,247 @@
+//! Planning a campaign: the design's points, each with its seeds, written as self-contained trial
+//! scenes (`trials/0007/scene.ron`, every path absolute, includes merged) with a manifest
+//! (`manifest.json`) and the campaign file itself; each trial scene checked by building it, so a
+//! parameter value the engine refuses is reported before anything runs.
+
+use super::design::Point;
+use super::file::LoadedCampaignFile;
+use crate::error::PlanError;
+use serde::{Deserialize, Serialize};
+use soilbin_scene::error::{key, Seg};
+use soilbin_scene::schema::{ArmShapeDef, Scene, ShapeDef};
+use soilbin_scene::LoadedScene;
+use std::path::{Path, PathBuf};
+
+/// The file a campaign directory is described by.
+pub const MANIFEST: &str = "manifest.json";
+
+/// Who planned the trials: the engine's version, commit and the contact-law options of the template.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// soilbin version.
+    pub version: String,
+    /// git commit, when the build knew it.
+    pub git_commit: Option<String>,
+    /// The template's contact-law options, as the scene gives them.
+    pub contact_law: String,
+}
+
+impl Provenance {
+    /// This build's provenance for a scene with the contact-law options `law`.
+    pub fn here(law: String) -> Self {
+        Provenance {
+            version: env!("CARGO_PKG_VERSION").into(),
+            git_commit: option_env!("SOILBIN_GIT_COMMIT").map(str::to_string),
+            contact_law: law,
+        }
+    }
+}
+
+/// One planned trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialEntry {
+    /// Index in the campaign (the Slurm array index).
+    pub index: usize,
+    /// Its folder name under `trials/`.
+    pub id: String,
+    /// The design point it belongs to.
+    pub point: usize,
+    /// The scene's seed.
+    pub seed: u64,
+    /// The point in the unit cube.
+    pub u: Vec<f64>,
+    /// The parameters' values, in the campaign file's order.
+    pub values: Vec<f64>,
+    /// (trajectory, step, parameter moved) of a Morris point.
+    #[serde(default)]
+    pub morris: Option<(usize, usize, Option<usize>)>,
+}
+
+/// A campaign directory's manifest: everything `run`, `trial`, `status` and `analyse` need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The campaign's name.
+    pub name: String,
+    /// Who planned it.
+    pub provenance: Provenance,
+    /// The parameters' labels, in order.
+    pub parameters: Vec<String>,
+    /// The responses' names.
+    pub responses: Vec<String>,
+    /// The trials.
+    pub trials: Vec<TrialEntry>,
+}
+
+impl Manifest {
+    /// Reads `dir/manifest.json`.
+    pub fn read(dir: &Path) -> Result<Manifest, PlanError> {
+        let path = dir.join(MANIFEST);
+        let text = std::fs::read_to_string(&path).map_err(|source| PlanError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|e| PlanError::Manifest {
+            path,
+            reason: e.to_string(),
+        })
+    }
+
+    /// The folder of trial `index`.
+    pub fn trial_dir(&self, dir: &Path, index: usize) -> Option<PathBuf> {
+        self.trials
+            .get(index)
+            .map(|t| dir.join("trials").join(&t.id))
+    }
+}
+
+/// Makes the scene's relative paths absolute against `base` and merges its includes, so the scene
+/// can be written anywhere.
+fn self_contained(ls: &LoadedScene) -> Scene {
+    let mut s = ls.scene.clone();
+    let abs = |p: &str| ls.resolve(p).display().to_string();
+    s.includes.clear();
+    for g in &mut s.geometries {
+        if let ShapeDef::Mesh { stl, .. } = &mut g.shape {
+            *stl = abs(stl);
+        }
+    }
+    if let Some(m) = &mut s.mechanism {
+        if let ArmShapeDef::Stl { path, .. } = &mut m.arm.shape {
+            *path = abs(path);
+        }
+    }
+    if let Some(from) = &s.start_from {
+        s.start_from = Some(abs(from));
+    }
+    s
+}
+
+/// Writes `scene` as RON to `path`, with a comment saying where it comes from.
+pub fn write_scene(path: &Path, scene: &Scene, comment: &str) -> Result<(), PlanError> {
+    let pretty = ron::ser::PrettyConfig::default().struct_names(true);
+    let body = ron::ser::to_string_pretty(scene, pretty).map_err(|e| PlanError::Scene {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    std::fs::write(path, format!("// {comment}\n{body}")).map_err(|source| PlanError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// What `plan` did.
+#[derive(Debug, Clone)]
+pub struct Planned {
+    /// The manifest written.
+    pub manifest: Manifest,
+    /// The campaign directory.
+    pub dir: PathBuf,
+}
+
+/// Plans the campaign into `dir` (which must not hold another campaign).
+pub fn plan(c: &LoadedCampaignFile, dir: &Path) -> Result<Planned, PlanError> {
+    if dir.join(MANIFEST).exists() {
+        return Err(PlanError::Exists(dir.to_path_buf()));
+    }
+    let d = &c.def;
+    let template = soilbin_scene::load(&c.template()).map_err(|e| {
+        PlanError::Template(Box::new(
+            c.err(&[key("template")], e.to_string().replace('\n', "\n  ")),
+        ))
+    })?;
+    let base = self_contained(&template);
+    let points: Vec<Point> = d.design.points(d.parameters.len(), d.design_seed);
+    let checkpoint_every = d.checkpoint_every.unwrap_or(base.time.end / 10.0);
+    let trials_dir = dir.join("trials");
+    std::fs::create_dir_all(&trials_dir).map_err(|source| PlanError::Io {
+        path: trials_dir.clone(),
+        source,
+    })?;
+    let mut trials = Vec::with_capacity(points.len() * d.seeds as usize);
+    for (k, p) in points.iter().enumerate() {
+        let values: Vec<f64> = d
+            .parameters
+            .iter()
+            .zip(&p.u)
+            .map(|(q, u)| q.value(*u))
+            .collect();
+        for seed in 1..=d.seeds as u64 {
+            let index = trials.len();
+            let id = format!("{index:04}");
+            let mut scene = base.clone();
+            for (j, (q, v)) in d.parameters.iter().zip(&values).enumerate() {
+                soilbin_scene::paths::set(&mut scene, &q.path, *v).map_err(|e| {
+                    PlanError::Path(Box::new(c.err(
+                        &[key("parameters"), Seg::Index(j), key("path")],
+                        e.to_string(),
+                    )))
+                })?;
+            }
+            scene.seed = seed;
+            scene.name = format!("{}-{id}", d.name);
+            scene.output.mcap = "trial.mcap".into();
+            scene.output.checkpoint_every = Some(checkpoint_every);
+            let tdir = trials_dir.join(&id);
+            std::fs::create_dir_all(&tdir).map_err(|source| PlanError::Io {
+                path: tdir.clone(),
+                source,
+            })?;
+            let path = tdir.join("scene.ron");
+            let what = format!(
+                "trial {id} of campaign {} (point {k}, seed {seed}): {}",
+                c.path.display(),
+                d.parameters
+                    .iter()
+                    .zip(&values)
+                    .map(|(q, v)| format!("{} = {v}", q.label()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            write_scene(&path, &scene, &what)?;
+            let ls = soilbin_scene::load(&path)
+                .map_err(|e| PlanError::Trial(id.clone(), Box::new(e)))?;
+            soilbin_scene::build(&ls).map_err(|e| PlanError::Trial(id.clone(), Box::new(e)))?;
+            trials.push(TrialEntry {
+                index,
+                id,
+                point: k,
+                seed,
+                u: p.u.clone(),
+                values: values.clone(),
+                morris: p.morris,
+            });
+        }
+    }
+    let manifest = Manifest {
+        name: d.name.clone(),
+        provenance: Provenance::here(format!("{:?}", base.contact_model)),
+        parameters: d.parameters.iter().map(|q| q.label().to_string()).collect(),
+        responses: d.responses.keys().cloned().collect(),
+        trials,
+    };
+    std::fs::write(dir.join("campaign.ron"), &c.text).map_err(|source| PlanError::Io {
+        path: dir.join("campaign.ron"),
+        source,
+    })?;
+    let json = serde_json::to_string_pretty(&manifest).map_err(|e| PlanError::Manifest {
+        path: dir.join(MANIFEST),
+        reason: e.to_string(),
+    })?;
+    write_atomically(&dir.join(MANIFEST), json.as_bytes())?;
+    Ok(Planned {
+        manifest,
+        dir: dir.to_path_buf(),
+    })
+}
+
+/// Writes a file so that a reader sees the old content or the new, never a part: a temporary file
+/// beside it, renamed over it.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlanError> {
+    let tmp = path.with_extension("tmp");
+    let io = |source| PlanError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}

@@ -1,0 +1,419 @@
+//! Responses: named numbers read from a finished trial's log — a statistic of a JSON series over a
+//! time or carrier-angle window (the soil resistance, a geometry's wrench, the drive torque), the
+//! angle of repose of the last frame, bulk density, solid fraction and bed height of the last frame.
+//!
+//! A trial resumed after it was killed has its log in segments; the series are read across them as
+//! one (each segment up to the time the next one starts from), so a resumed trial's responses are
+//! those of the same trial run straight through.
+
+use serde::{Deserialize, Serialize};
+use soilbin_cosim::repose::{measure, Repose, ReposeError, ReposeOptions, Sphere};
+use soilbin_log::{FrameError, LogError, Message};
+use std::path::{Path, PathBuf};
+
+/// A point (m).
+pub type V3 = (f64, f64, f64);
+
+/// A response, as the campaign file names it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ResponseDef {
+    /// A statistic of a field of a JSON topic (`/soil_resistance` `fx_n`, `/geometry/blade/wrench`
+    /// `force_n_x`, `/mechanism/state` `drive_torque_nm`) over a window.
+    Series {
+        /// The topic.
+        topic: String,
+        /// The field; `name_x`, `name_y`, `name_z` for a component of a vector field.
+        field: String,
+        /// The statistic.
+        stat: Stat,
+        /// The window, default the whole run.
+        #[serde(default)]
+        window: Window,
+    },
+    /// The angle of repose of the last particle frame (deg).
+    AngleOfRepose {
+        /// Plate height (m); default the lowest sphere bottom.
+        #[serde(default)]
+        plate_z: Option<f64>,
+        /// Plate radius about the heap's axis (m); default unbounded.
+        #[serde(default)]
+        plate_radius: Option<f64>,
+    },
+    /// Mass of the spheres whose centres lie in the box, over its volume (kg/m³), last frame.
+    BulkDensity {
+        /// Lower corner (m).
+        min: V3,
+        /// Upper corner (m).
+        max: V3,
+    },
+    /// Volume of the spheres whose centres lie in the box, over its volume, last frame.
+    SolidFraction {
+        /// Lower corner (m).
+        min: V3,
+        /// Upper corner (m).
+        max: V3,
+    },
+    /// The bed's surface height (m): over square cells of two mean diameters, the mean of the highest
+    /// sphere top in each occupied cell, last frame, within an optional xy rectangle.
+    BedHeight {
+        /// Lower xy corner (m), default unbounded.
+        #[serde(default)]
+        min: Option<(f64, f64)>,
+        /// Upper xy corner (m), default unbounded.
+        #[serde(default)]
+        max: Option<(f64, f64)>,
+    },
+}
+
+/// A statistic of a series over its window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Stat {
+    /// Time average (trapezoidal, over the samples' span).
+    Mean,
+    /// Smallest value.
+    Min,
+    /// Largest value.
+    Max,
+    /// Value of largest magnitude, with its sign (a peak).
+    AbsMax,
+    /// Time integral (trapezoidal), e.g. N·s for a force.
+    Impulse,
+    /// Last value.
+    Final,
+}
+
+/// Which samples of a series count.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum Window {
+    /// Every sample.
+    #[default]
+    All,
+    /// Samples with t0 ≤ time ≤ t1 (s).
+    Time(f64, f64),
+    /// Samples with a0 ≤ carrier angle ≤ a1 (deg, the record's `carrier_angle_deg`).
+    Angle(f64, f64),
+}
+
+impl ResponseDef {
+    /// Checks the definition; the message says what is expected.
+    pub fn check(&self) -> Result<(), String> {
+        let bad_box = |min: &V3, max: &V3| !(max.0 > min.0 && max.1 > min.1 && max.2 > min.2);
+        match self {
+            ResponseDef::Series { topic, window, .. } => {
+                if !topic.starts_with('/') {
+                    return Err(format!("expected a topic starting with /, found `{topic}`"));
+                }
+                match window {
+                    Window::Time(a, b) | Window::Angle(a, b)
+                        if a.is_nan() || b.is_nan() || b <= a =>
+                    {
+                        Err(format!(
+                            "expected a window with its end after its start, found ({a}, {b})"
+                        ))
+                    }
+                    _ => Ok(()),
+                }
+            }
+            ResponseDef::BulkDensity { min, max } | ResponseDef::SolidFraction { min, max }
+                if bad_box(min, max) =>
+            {
+                Err("expected max above min on every axis (m)".into())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Why a response cannot be read from a trial's log.
+#[derive(Debug, thiserror::Error)]
+pub enum ResponseError {
+    /// A log cannot be read.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// The log holds no particle frame.
+    #[error("{} has no /particles frame", .0.display())]
+    NoFrame(PathBuf),
+    /// The frame cannot be decoded.
+    #[error(transparent)]
+    Frame(#[from] FrameError),
+    /// The heap cannot be measured.
+    #[error(transparent)]
+    Repose(#[from] ReposeError),
+    /// The series has no sample in the window, or no such field.
+    #[error("{topic} `{field}`: {why}")]
+    Series {
+        /// The topic.
+        topic: String,
+        /// The field.
+        field: String,
+        /// What is missing.
+        why: String,
+    },
+    /// Nothing of the frame lies in the region.
+    #[error("no particle in the region")]
+    EmptyRegion,
+}
+
+/// A trial's log, in the segments a resumed trial leaves, read once.
+#[derive(Debug, Clone, Default)]
+pub struct TrialLogs {
+    /// Every message, segments merged: each segment up to the time the next one starts from.
+    pub messages: Vec<Message>,
+    /// Densities by material id (kg/m³), for bulk densities.
+    pub densities: Vec<f64>,
+}
+
+impl TrialLogs {
+    /// Reads the segments in order; `densities` by material id.
+    pub fn read(segments: &[PathBuf], densities: Vec<f64>) -> Result<TrialLogs, LogError> {
+        let mut parts = Vec::with_capacity(segments.len());
+        for s in segments {
+            parts.push(soilbin_log::read_messages(s, &[])?.messages);
+        }
+        // a later segment starts from a checkpoint at its first message's time t_c: the earlier one
+        // holds every record up to t_c, the later one every record after it
+        let starts: Vec<f64> = parts.iter().map(|p| first_time(p)).collect();
+        let mut messages = Vec::new();
+        for (k, part) in parts.iter().enumerate() {
+            let from = if k == 0 { f64::NEG_INFINITY } else { starts[k] };
+            let until = starts.get(k + 1).copied().unwrap_or(f64::INFINITY);
+            messages.extend(
+                part.iter()
+                    .filter(|m| m.time_s > from && m.time_s <= until)
+                    .cloned(),
+            );
+        }
+        Ok(TrialLogs {
+            messages,
+            densities,
+        })
+    }
+
+    /// (time, JSON value) of every message on `topic`, in time order.
+    fn series(&self, topic: &str) -> Vec<(f64, serde_json::Value)> {
+        self.messages
+            .iter()
+            .filter(|m| m.topic == topic)
+            .filter_map(|m| Some((m.time_s, serde_json::from_slice(&m.data).ok()?)))
+            .collect()
+    }
+
+    /// The last particle frame.
+    fn last_frame(&self) -> Option<&Message> {
+        self.messages.iter().rev().find(|m| m.topic == "/particles")
+    }
+}
+
+/// The time of a segment's first message.
+fn first_time(part: &[Message]) -> f64 {
+    part.first().map(|m| m.time_s).unwrap_or(f64::INFINITY)
+}
+
+/// The spheres of a particle frame.
+fn frame_spheres(frame: &Message) -> Result<Vec<Sphere>, FrameError> {
+    Ok(soilbin_log::decode_particles(&frame.data)?
+        .iter()
+        .map(|p| Sphere {
+            position: glam::DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64),
+            radius: p[3] as f64,
+            speed: p[4] as f64,
+        })
+        .collect())
+}
+
+/// The statistic `stat` of (t, y) samples.
+pub fn statistic(samples: &[(f64, f64)], stat: Stat) -> Option<f64> {
+    let (first, last) = (samples.first()?, samples.last()?);
+    let trapezoid = || {
+        samples
+            .windows(2)
+            .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
+            .sum::<f64>()
+    };
+    let ys = samples.iter().map(|s| s.1);
+    Some(match stat {
+        Stat::Mean if samples.len() == 1 => first.1,
+        Stat::Mean => trapezoid() / (last.0 - first.0),
+        Stat::Impulse => trapezoid(),
+        Stat::Min => ys.fold(f64::INFINITY, f64::min),
+        Stat::Max => ys.fold(f64::NEG_INFINITY, f64::max),
+        Stat::AbsMax => ys.fold(0.0, |a, b| if b.abs() > a.abs() { b } else { a }),
+        Stat::Final => last.1,
+    })
+}
+
+/// The value of response `def` in a trial's logs.
+pub fn evaluate(def: &ResponseDef, logs: &TrialLogs) -> Result<f64, ResponseError> {
+    match def {
+        ResponseDef::Series {
+            topic,
+            field,
+            stat,
+            window,
+        } => {
+            let err = |why: String| ResponseError::Series {
+                topic: topic.clone(),
+                field: field.clone(),
+                why,
+            };
+            let series = logs.series(topic);
+            if series.is_empty() {
+                return Err(err("the log has no message on this topic".into()));
+            }
+            let mut samples = Vec::with_capacity(series.len());
+            for (t, v) in &series {
+                let inside = match *window {
+                    Window::All => true,
+                    Window::Time(a, b) => (a..=b).contains(t),
+                    Window::Angle(a, b) => {
+                        let angle = v["carrier_angle_deg"].as_f64().ok_or_else(|| {
+                            err(
+                                "an angle window needs carrier_angle_deg, which this topic lacks"
+                                    .into(),
+                            )
+                        })?;
+                        (a..=b).contains(&angle)
+                    }
+                };
+                if inside {
+                    let y = soilbin_log::plot::field(v, field).ok_or_else(|| {
+                        err(format!("no such field (the record has: {})", keys(v)))
+                    })?;
+                    samples.push((*t, y));
+                }
+            }
+            statistic(&samples, *stat).ok_or_else(|| err("no sample in the window".into()))
+        }
+        ResponseDef::AngleOfRepose {
+            plate_z,
+            plate_radius,
+        } => {
+            let spheres = last_spheres(logs)?;
+            let mut o = ReposeOptions {
+                plate_z: *plate_z,
+                ..Default::default()
+            };
+            if let Some(r) = plate_radius {
+                if let Ok(first) = measure(&spheres, &o) {
+                    o.plate = Some((first.axis.0, first.axis.1, *r));
+                }
+            }
+            Ok(measure(&spheres, &o)?.mean_deg)
+        }
+        ResponseDef::BulkDensity { min, max } | ResponseDef::SolidFraction { min, max } => {
+            let frame = logs
+                .last_frame()
+                .ok_or(ResponseError::NoFrame(PathBuf::new()))?;
+            let points = soilbin_log::decode_particles(&frame.data)?;
+            let inside = |p: &[f32; 6]| {
+                let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
+                (min.0..=max.0).contains(&x)
+                    && (min.1..=max.1).contains(&y)
+                    && (min.2..=max.2).contains(&z)
+            };
+            let volume = (max.0 - min.0) * (max.1 - min.1) * (max.2 - min.2);
+            let sphere = |r: f64| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+            let density = matches!(def, ResponseDef::BulkDensity { .. });
+            let total: f64 = points
+                .iter()
+                .filter(|p| inside(p))
+                .map(|p| {
+                    let rho = logs
+                        .densities
+                        .get(p[5] as usize)
+                        .copied()
+                        .unwrap_or(f64::NAN);
+                    sphere(p[3] as f64) * if density { rho } else { 1.0 }
+                })
+                .sum();
+            Ok(total / volume)
+        }
+        ResponseDef::BedHeight { min, max } => {
+            let spheres = last_spheres(logs)?;
+            bed_height(&spheres, *min, *max).ok_or(ResponseError::EmptyRegion)
+        }
+    }
+}
+
+fn keys(v: &serde_json::Value) -> String {
+    v.as_object()
+        .map(|o| o.keys().cloned().collect::<Vec<_>>().join(", "))
+        .unwrap_or_default()
+}
+
+fn last_spheres(logs: &TrialLogs) -> Result<Vec<Sphere>, ResponseError> {
+    let frame = logs
+        .last_frame()
+        .ok_or(ResponseError::NoFrame(PathBuf::new()))?;
+    Ok(frame_spheres(frame)?)
+}
+
+/// The mean over square cells of two mean diameters of the highest sphere top in each occupied cell.
+fn bed_height(s: &[Sphere], min: Option<(f64, f64)>, max: Option<(f64, f64)>) -> Option<f64> {
+    let within = |x: f64, y: f64| {
+        min.is_none_or(|m| x >= m.0 && y >= m.1) && max.is_none_or(|m| x <= m.0 && y <= m.1)
+    };
+    let chosen: Vec<&Sphere> = s
+        .iter()
+        .filter(|p| within(p.position.x, p.position.y))
+        .collect();
+    if chosen.is_empty() {
+        return None;
+    }
+    let cell = 4.0 * chosen.iter().map(|p| p.radius).sum::<f64>() / chosen.len() as f64;
+    let mut tops: std::collections::BTreeMap<(i64, i64), f64> = Default::default();
+    for p in chosen {
+        let key = (
+            (p.position.x / cell).floor() as i64,
+            (p.position.y / cell).floor() as i64,
+        );
+        let top = p.position.z + p.radius;
+        let e = tops.entry(key).or_insert(f64::NEG_INFINITY);
+        *e = e.max(top);
+    }
+    Some(tops.values().sum::<f64>() / tops.len() as f64)
+}
+
+/// A heap measured in a log's particle frame.
+#[derive(Debug, Clone)]
+pub struct LogRepose {
+    /// Simulated time of the frame (s).
+    pub time: f64,
+    /// The measurement.
+    pub repose: Repose,
+    /// Where the log is damaged, if it is (the frames before were read).
+    pub damage: Option<String>,
+}
+
+/// The angle of repose in the frame of `log` nearest `time` (the last frame by default), with the
+/// plate at `options.plate_z`; `plate_radius` bounds the plate about the heap's axis, found first
+/// without a bound.
+pub fn repose_of_log(
+    log: &Path,
+    time: Option<f64>,
+    options: &ReposeOptions,
+    plate_radius: Option<f64>,
+) -> Result<LogRepose, ResponseError> {
+    let read = soilbin_log::read_messages(log, &["/particles"])?;
+    let frame = match time {
+        None => read.messages.last(),
+        Some(t) => read
+            .messages
+            .iter()
+            .min_by(|a, b| (a.time_s - t).abs().total_cmp(&(b.time_s - t).abs())),
+    };
+    let frame = frame.ok_or_else(|| ResponseError::NoFrame(log.to_path_buf()))?;
+    let spheres = frame_spheres(frame)?;
+    let mut o = *options;
+    if let Some(r) = plate_radius {
+        // centred on the heap's top, found without a plate bound first
+        if let Ok(first) = measure(&spheres, &o) {
+            o.plate = Some((first.axis.0, first.axis.1, r));
+        }
+    }
+    Ok(LogRepose {
+        time: frame.time_s,
+        repose: measure(&spheres, &o)?,
+        damage: read.damage.clone(),
+    })
+}

@@ -1,0 +1,216 @@
+//! Running a campaign directory on this machine (`jobs` trials at a time, each on its own share of
+//! the cores), and its status: what is done, running, failed, partial (a killed trial that will
+//! resume) or pending.
+
+use super::plan::Manifest;
+use super::trial::{read_result, run_trial, segments, TrialState};
+use crate::error::PlanError;
+use std::fs::{File, TryLockError};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Where one trial stands.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Standing {
+    /// Its result is written.
+    Done,
+    /// A runner holds its lock now.
+    Running,
+    /// Its run failed; the reason.
+    Failed(String),
+    /// Killed part-way: it has log segments and will resume from the last intact checkpoint.
+    Partial(usize),
+    /// Its result file is there but unreadable: it will run again.
+    Corrupt,
+    /// Not started.
+    Pending,
+}
+
+/// The standing of every trial.
+#[derive(Debug, Clone)]
+pub struct Status {
+    /// (trial id, standing), in index order.
+    pub trials: Vec<(String, Standing)>,
+}
+
+impl Status {
+    /// How many trials stand so.
+    pub fn count(&self, f: impl Fn(&Standing) -> bool) -> usize {
+        self.trials.iter().filter(|t| f(&t.1)).count()
+    }
+
+    /// One line per kind of standing, then the trials that need a look (failed, corrupt, partial).
+    pub fn report(&self) -> String {
+        let n = |f: &dyn Fn(&Standing) -> bool| self.count(f);
+        let mut out = format!(
+            "{} trials: {} done, {} running, {} failed, {} partial (will resume), {} corrupt (will rerun), {} pending\n",
+            self.trials.len(),
+            n(&|s| *s == Standing::Done),
+            n(&|s| *s == Standing::Running),
+            n(&|s| matches!(s, Standing::Failed(_))),
+            n(&|s| matches!(s, Standing::Partial(_))),
+            n(&|s| *s == Standing::Corrupt),
+            n(&|s| *s == Standing::Pending),
+        );
+        for (id, s) in &self.trials {
+            match s {
+                Standing::Failed(why) => out.push_str(&format!("  trial {id}: failed: {why}\n")),
+                Standing::Corrupt => {
+                    out.push_str(&format!("  trial {id}: result.json unreadable\n"))
+                }
+                Standing::Partial(k) => out.push_str(&format!(
+                    "  trial {id}: {k} log segment(s), no result yet\n"
+                )),
+                _ => {}
+            }
+        }
+        out
+    }
+}
+
+/// Whether another process holds a trial's lock.
+fn locked(tdir: &Path) -> bool {
+    match File::open(tdir.join("lock")) {
+        Ok(f) => matches!(f.try_lock(), Err(TryLockError::WouldBlock)),
+        Err(_) => false,
+    }
+}
+
+/// The standing of every trial of the campaign in `dir`.
+pub fn status(dir: &Path) -> Result<Status, PlanError> {
+    let m = Manifest::read(dir)?;
+    let trials = m
+        .trials
+        .iter()
+        .map(|t| {
+            let tdir = dir.join("trials").join(&t.id);
+            let standing = if locked(&tdir) {
+                Standing::Running
+            } else if read_result(&tdir).is_some() {
+                Standing::Done
+            } else if tdir.join("result.json").exists() {
+                Standing::Corrupt
+            } else if let Ok(text) = std::fs::read_to_string(tdir.join("failed.json")) {
+                let why = serde_json::from_str::<serde_json::Value>(&text)
+                    .ok()
+                    .and_then(|v| v["reason"].as_str().map(str::to_string))
+                    .unwrap_or(text);
+                Standing::Failed(why)
+            } else {
+                match segments(&tdir).len() {
+                    0 => Standing::Pending,
+                    k => Standing::Partial(k),
+                }
+            };
+            (t.id.clone(), standing)
+        })
+        .collect();
+    Ok(Status { trials })
+}
+
+/// What `run_all` did.
+#[derive(Debug, Clone, Default)]
+pub struct RunSummary {
+    /// Trials run now (resumed ones included).
+    pub ran: usize,
+    /// Of those, resumed from a checkpoint.
+    pub resumed: usize,
+    /// Already done.
+    pub done_before: usize,
+    /// Held by another runner.
+    pub busy: usize,
+    /// Failed now: (trial id, why).
+    pub failed: Vec<(String, String)>,
+}
+
+/// Runs every trial of the campaign in `dir` that is not done, `jobs` at once; failed trials are run
+/// again only with `retry_failed`. `progress` hears (trials finished, trials in all).
+pub fn run_all(
+    dir: &Path,
+    jobs: usize,
+    retry_failed: bool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<RunSummary, PlanError> {
+    let m = Manifest::read(dir)?;
+    let st = status(dir)?;
+    let todo: Vec<usize> = st
+        .trials
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, s))| {
+            !matches!(s, Standing::Done) && (retry_failed || !matches!(s, Standing::Failed(_)))
+        })
+        .map(|(k, _)| k)
+        .collect();
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let at_once = jobs.max(1).min(todo.len().max(1));
+    let threads = (cores / at_once).max(1);
+    let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
+    let summary = Mutex::new(RunSummary {
+        done_before: st.count(|s| *s == Standing::Done),
+        ..Default::default()
+    });
+    let first_error: Mutex<Option<PlanError>> = Mutex::new(None);
+    let total = m.trials.len();
+    std::thread::scope(|scope| {
+        for _ in 0..at_once {
+            scope.spawn(|| {
+                let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        if let Ok(mut f) = first_error.lock() {
+                            f.get_or_insert(PlanError::Log(format!("a thread pool: {e}")));
+                        }
+                        return;
+                    }
+                };
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&index) = todo.get(k) else { break };
+                    let r = pool.install(|| run_trial(dir, index));
+                    if let Ok(mut s) = summary.lock() {
+                        match r {
+                            Ok(TrialState::Ran { resumed, .. }) => {
+                                s.ran += 1;
+                                s.resumed += usize::from(resumed.is_some());
+                            }
+                            Ok(TrialState::Done(_)) => s.done_before += 1,
+                            Ok(TrialState::Busy) => s.busy += 1,
+                            Ok(TrialState::Failed(why)) => {
+                                s.failed.push((m.trials[index].id.clone(), why))
+                            }
+                            Err(e) => {
+                                if let Ok(mut f) = first_error.lock() {
+                                    f.get_or_insert(e);
+                                }
+                            }
+                        }
+                    }
+                    progress(
+                        finished.fetch_add(1, Ordering::SeqCst) + 1 + total - todo.len(),
+                        total,
+                    );
+                }
+            });
+        }
+    });
+    if let Some(e) = first_error.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    summary
+        .into_inner()
+        .map_err(|_| PlanError::Log("a trial thread panicked".into()))
+}
+
+/// The trial folders of a campaign, in index order.
+pub fn trial_dirs(dir: &Path) -> Result<Vec<PathBuf>, PlanError> {
+    let m = Manifest::read(dir)?;
+    Ok(m.trials
+        .iter()
+        .map(|t| dir.join("trials").join(&t.id))
+        .collect())
+}

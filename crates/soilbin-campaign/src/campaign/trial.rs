@@ -1,0 +1,209 @@
+//! One trial of a campaign directory, run so that nothing is lost and nothing is done twice:
+//! - an exclusive lock on `trials/<id>/lock` (released by the system when the process dies), so two
+//!   runners — two `campaign run`, or Slurm tasks on several nodes sharing the directory — never run
+//!   the same trial;
+//! - a trial with a valid `result.json` is done and never rerun;
+//! - a trial killed part-way resumes from the last intact checkpoint of its log segments
+//!   (`trial.mcap`, then `trial.1.mcap`, …), a continuation scene starting from it;
+//! - when it ends, its responses are read from its segments and written atomically to `result.json`;
+//!   a trial that failed (an instability) writes `failed.json` with the diagnosis instead.
+
+use super::file::CampaignFile;
+use super::plan::{write_atomically, write_scene, Manifest};
+use super::responses::{evaluate, TrialLogs};
+use crate::error::PlanError;
+use crate::scene_run::{open_scene, RunOptions, SceneRun};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fs::{File, TryLockError};
+use std::path::{Path, PathBuf};
+
+/// What a finished trial gave.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// The trial's index.
+    pub index: usize,
+    /// Each response's value, or why it could not be read.
+    pub responses: BTreeMap<String, Result<f64, String>>,
+    /// The log segments, in order.
+    pub segments: Vec<String>,
+    /// Wall-clock seconds of the last segment's run.
+    pub wall_s: f64,
+    /// The engine that ran it.
+    pub version: String,
+    /// Its commit, when known.
+    pub git_commit: Option<String>,
+}
+
+/// How a call to run a trial ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrialState {
+    /// Done before: its result stands.
+    Done(TrialResult),
+    /// Another runner holds its lock.
+    Busy,
+    /// Run now (resumed from segment `resumed` when Some).
+    Ran {
+        /// The result.
+        result: TrialResult,
+        /// The segment it resumed from, if it did.
+        resumed: Option<usize>,
+    },
+    /// The run failed (the engine's diagnosis); recorded in `failed.json`.
+    Failed(String),
+}
+
+/// The campaign file copied into a campaign directory.
+pub fn campaign_of(dir: &Path) -> Result<CampaignFile, PlanError> {
+    let path = dir.join("campaign.ron");
+    let text = std::fs::read_to_string(&path).map_err(|source| PlanError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    soilbin_scene::parse_as(&path, &text).map_err(|e| PlanError::Template(Box::new(e)))
+}
+
+/// The log segment `k` of a trial: `trial.mcap`, then `trial.1.mcap`, …
+pub fn segment_name(k: usize) -> String {
+    if k == 0 {
+        "trial.mcap".into()
+    } else {
+        format!("trial.{k}.mcap")
+    }
+}
+
+/// The segments present in a trial folder, in order (stops at the first missing one).
+pub fn segments(tdir: &Path) -> Vec<PathBuf> {
+    (0..)
+        .map(|k| tdir.join(segment_name(k)))
+        .take_while(|p| p.exists())
+        .collect()
+}
+
+/// The last segment holding an intact checkpoint, and that checkpoint's time.
+fn last_checkpoint(segs: &[PathBuf]) -> Option<(usize, f64)> {
+    segs.iter().enumerate().rev().find_map(|(k, s)| {
+        let read = soilbin_log::read_messages(s, &["/checkpoint"]).ok()?;
+        read.messages.last().map(|m| (k, m.time_s))
+    })
+}
+
+/// The result of a trial folder, when it holds a valid one.
+pub fn read_result(tdir: &Path) -> Option<TrialResult> {
+    let text = std::fs::read_to_string(tdir.join("result.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Runs trial `index` of the campaign in `dir` (with the calling thread's rayon pool).
+pub fn run_trial(dir: &Path, index: usize) -> Result<TrialState, PlanError> {
+    let manifest = Manifest::read(dir)?;
+    let tdir = manifest
+        .trial_dir(dir, index)
+        .ok_or(PlanError::NoTrial(index, manifest.trials.len()))?;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| PlanError::Io { path, source }
+    };
+    let lock_path = tdir.join("lock");
+    let lock = File::create(&lock_path).map_err(io(&lock_path))?;
+    match lock.try_lock() {
+        Ok(()) => {}
+        Err(TryLockError::WouldBlock) => return Ok(TrialState::Busy),
+        Err(TryLockError::Error(e)) => return Err(io(&lock_path)(e)),
+    }
+    if let Some(r) = read_result(&tdir) {
+        return Ok(TrialState::Done(r));
+    }
+    let _ = std::fs::remove_file(tdir.join("failed.json"));
+    let (scene_path, resumed) = prepare(&tdir)?;
+    let outcome = open_scene(&scene_path)
+        .map_err(|e| PlanError::Trial(manifest.trials[index].id.clone(), Box::new(e)))
+        .and_then(|setup| SceneRun::new(setup, &RunOptions::default()).map_err(PlanError::Setup))
+        .and_then(|run| {
+            run.run(&mut |_| {})
+                .map_err(|e| PlanError::Log(e.to_string()))
+        })?;
+    if let Some(why) = &outcome.stopped {
+        let text = serde_json::json!({ "index": index, "reason": why.to_string() }).to_string();
+        write_atomically(&tdir.join("failed.json"), text.as_bytes())?;
+        return Ok(TrialState::Failed(why.to_string()));
+    }
+    let campaign = campaign_of(dir)?;
+    let segs = segments(&tdir);
+    let scene = soilbin_scene::load(&scene_path)
+        .map_err(|e| PlanError::Trial(manifest.trials[index].id.clone(), Box::new(e)))?;
+    let densities = scene.scene.materials.values().map(|m| m.density).collect();
+    let logs = TrialLogs::read(&segs, densities).map_err(|e| PlanError::Log(e.to_string()))?;
+    let responses = campaign
+        .responses
+        .iter()
+        .map(|(name, def)| {
+            (
+                name.clone(),
+                evaluate(def, &logs).map_err(|e| e.to_string()),
+            )
+        })
+        .collect();
+    let result = TrialResult {
+        index,
+        responses,
+        segments: segs
+            .iter()
+            .filter_map(|s| s.file_name().map(|f| f.to_string_lossy().to_string()))
+            .collect(),
+        wall_s: outcome.report.wall_clock,
+        version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: option_env!("SOILBIN_GIT_COMMIT").map(str::to_string),
+    };
+    let json = serde_json::to_string_pretty(&result).map_err(|e| PlanError::Log(e.to_string()))?;
+    write_atomically(&tdir.join("result.json"), json.as_bytes())?;
+    drop(lock);
+    Ok(TrialState::Ran { result, resumed })
+}
+
+/// The scene to run now: the trial's own, or a continuation from the last intact checkpoint of its
+/// segments (later segments, superseded, removed).
+fn prepare(tdir: &Path) -> Result<(PathBuf, Option<usize>), PlanError> {
+    let segs = segments(tdir);
+    let scene_path = tdir.join("scene.ron");
+    let io = |path: PathBuf| move |source| PlanError::Io { path, source };
+    let Some((k, t_c)) = last_checkpoint(&segs) else {
+        for s in &segs {
+            std::fs::remove_file(s).map_err(io(s.clone()))?;
+        }
+        return Ok((scene_path, None));
+    };
+    let ls = soilbin_scene::load(&scene_path)
+        .map_err(|e| PlanError::Trial(tdir.display().to_string(), Box::new(e)))?;
+    let mut scene = ls.scene.clone();
+    if let Some(m) = &mut scene.mechanism {
+        if m.coupling == soilbin_scene::schema::CouplingDef::TwoWay {
+            // the multibody's state is not in the checkpoint yet: start the trial over
+            for s in &segs {
+                std::fs::remove_file(s).map_err(io(s.clone()))?;
+            }
+            return Ok((scene_path, None));
+        }
+        // the carrier turns on from where it was at the checkpoint
+        let t0 = soilbin_log::read_messages(&segs[0], &[])
+            .ok()
+            .and_then(|r| r.messages.first().map(|m| m.time_s))
+            .unwrap_or(0.0);
+        m.start_angle_deg += m.speed_rpm * 6.0 * (t_c - t0);
+    }
+    for s in &segs[k + 1..] {
+        std::fs::remove_file(s).map_err(io(s.clone()))?;
+    }
+    scene.start_from = Some(segment_name(k));
+    scene.output.mcap = segment_name(k + 1);
+    let path = tdir.join(format!("scene.{}.ron", k + 1));
+    write_scene(
+        &path,
+        &scene,
+        &format!(
+            "continuation of scene.ron from the checkpoint at t = {t_c} s in {}",
+            segment_name(k)
+        ),
+    )?;
+    Ok((path, Some(k)))
+}

@@ -1,0 +1,215 @@
+//! `soilbin campaign …`: plan, run, trial, submit, status, analyse.
+
+use crate::CliError;
+use clap::Subcommand;
+use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
+use soilbin_campaign::campaign::{
+    analysis::analyse, load_campaign_file, plan, run_all, run_trial, status, TrialState,
+};
+use std::path::PathBuf;
+
+/// What to do with a campaign.
+#[derive(Subcommand)]
+pub enum Action {
+    /// Write every trial as a self-contained scene plus a manifest into DIR.
+    Plan {
+        /// The campaign file (RON).
+        file: PathBuf,
+        /// The campaign directory to create.
+        #[arg(long)]
+        dir: PathBuf,
+    },
+    /// Run the trials that are not done on this machine.
+    Run {
+        /// The campaign directory.
+        dir: PathBuf,
+        /// Trials at once (default: one a core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run failed trials again too.
+        #[arg(long)]
+        retry_failed: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Run one trial (what each Slurm array task does).
+    Trial {
+        /// The campaign directory.
+        dir: PathBuf,
+        /// The trial's index.
+        #[arg(long)]
+        index: usize,
+    },
+    /// Submit the trials that are not done as a Slurm job array.
+    Submit {
+        /// The campaign directory.
+        dir: PathBuf,
+        /// Submit to Slurm (`sbatch`); the only scheduler there is.
+        #[arg(long)]
+        slurm: bool,
+        /// The partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// The time limit of a task (e.g. 02:00:00).
+        #[arg(long)]
+        time: Option<String>,
+        /// Cores a task (the trial's threads).
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: u32,
+        /// At most this many tasks at once.
+        #[arg(long)]
+        max_running: Option<u32>,
+        /// Write the sbatch script only.
+        #[arg(long)]
+        dry_run: bool,
+    },
+    /// Where every trial stands.
+    Status {
+        /// The campaign directory.
+        dir: PathBuf,
+    },
+    /// The responses' table and the campaign file's analysis, from the finished trials.
+    Analyse {
+        /// The campaign directory.
+        dir: PathBuf,
+    },
+}
+
+/// `soilbin campaign ACTION`.
+pub fn campaign(action: Action) -> Result<(), CliError> {
+    match action {
+        Action::Plan { file, dir } => {
+            let c = load_campaign_file(&file).map_err(CliError::scene)?;
+            let p = plan(&c, &dir).map_err(CliError::input)?;
+            let m = &p.manifest;
+            println!(
+                "{} trials of campaign {} ({} parameters, {} responses) planned in {}",
+                m.trials.len(),
+                m.name,
+                m.parameters.len(),
+                m.responses.len(),
+                dir.display()
+            );
+        }
+        Action::Run {
+            dir,
+            jobs,
+            retry_failed,
+            quiet,
+        } => run(&dir, jobs, retry_failed, quiet)?,
+        Action::Trial { dir, index } => match run_trial(&dir, index).map_err(CliError::failed)? {
+            TrialState::Done(_) => println!("trial {index}: done before"),
+            TrialState::Busy => println!("trial {index}: another runner holds it"),
+            TrialState::Ran { resumed, .. } => match resumed {
+                Some(k) => println!("trial {index}: done (resumed from log segment {k})"),
+                None => println!("trial {index}: done"),
+            },
+            TrialState::Failed(why) => {
+                return Err(CliError::Failed(format!("error: trial {index}: {why}")))
+            }
+        },
+        Action::Submit {
+            dir,
+            slurm,
+            partition,
+            time,
+            cpus_per_task,
+            max_running,
+            dry_run,
+        } => {
+            if !slurm {
+                return Err(CliError::input(
+                    "say --slurm: campaigns are submitted to Slurm as job arrays",
+                ));
+            }
+            let binary = std::env::current_exe().map_err(CliError::failed)?;
+            let o = SlurmOptions {
+                partition,
+                time,
+                cpus_per_task,
+                max_running,
+                binary,
+            };
+            submit_array(&dir, &o, dry_run)?;
+        }
+        Action::Status { dir } => {
+            print!("{}", status(&dir).map_err(CliError::input)?.report());
+        }
+        Action::Analyse { dir } => {
+            let a = analyse(&dir).map_err(CliError::failed)?;
+            println!("{} of {} trials finished", a.finished.0, a.finished.1);
+            for (name, s) in &a.sensitivity {
+                for x in s {
+                    println!(
+                        "{name}: elasticity to {} {:.3} ± {:.3}",
+                        x.parameter, x.elasticity.0, x.elasticity.1
+                    );
+                }
+            }
+            for f in &a.files {
+                println!("wrote {}", f.display());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `soilbin campaign run DIR`.
+fn run(
+    dir: &std::path::Path,
+    jobs: Option<usize>,
+    retry_failed: bool,
+    quiet: bool,
+) -> Result<(), CliError> {
+    let jobs = jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let bar = crate::progress_bar(quiet, "trials");
+    let s = run_all(dir, jobs, retry_failed, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })
+    .map_err(CliError::failed)?;
+    bar.finish_and_clear();
+    println!(
+            "{} trials run now ({} resumed from a checkpoint), {} done before, {} held by another runner, {} failed",
+            s.ran,
+            s.resumed,
+            s.done_before,
+            s.busy,
+            s.failed.len()
+        );
+    for (id, why) in &s.failed {
+        eprintln!("trial {id} failed: {why}");
+    }
+    if !s.failed.is_empty() {
+        return Err(CliError::Failed(format!(
+            "error: {} trials failed",
+            s.failed.len()
+        )));
+    }
+    Ok(())
+}
+
+/// `soilbin campaign submit DIR --slurm`.
+fn submit_array(dir: &std::path::Path, o: &SlurmOptions, dry_run: bool) -> Result<(), CliError> {
+    let sub = if dry_run {
+        write_script(dir, o)
+    } else {
+        submit(dir, o)
+    }
+    .map_err(CliError::failed)?;
+    match sub {
+        None => println!("every trial is done: nothing to submit"),
+        Some(s) => {
+            println!("{} array tasks in {}", s.tasks.len(), s.script.display());
+            if let Some(id) = s.job_id {
+                println!("submitted job {id}");
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,243 @@
+//! Campaigns (issue 14): a template scene, parameters by path, a design, responses read from the
+//! trials' logs. Claims:
+//! - `plan` writes one self-contained scene a trial and a manifest; a path that leads nowhere is
+//!   refused with the campaign file's line;
+//! - `run` runs every trial once: a second `run` runs none; `status` says so;
+//! - the responses are physics: the bin's floor carries the weight of the settled bed less what the
+//!   walls hold by friction (between 75 % and 101 % of it);
+//! - a trial killed after its first checkpoint resumes from it and gives the same responses, bit for
+//!   bit, as the same trial run straight through;
+//! - `analyse` writes the responses' table and, for a sensitivity campaign, elasticities with
+//!   intervals and a tornado plot.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_soilbin")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("soilbin-campaign-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// 300 spheres poured into a 50 mm bin and settled for 0.25 s.
+const TEMPLATE: &str = r#"Scene(
+    name: "pour",
+    seed: 1,
+    time: Time(step: Rayleigh(fraction: 0.2), end: 0.25),
+    materials: {
+        "soil": Material(density: 2650.0, shear_modulus: 1.0e7, poisson: 0.3),
+        "steel": Material(density: 7800.0, youngs_modulus: 2.0e11, poisson: 0.3),
+    },
+    interactions: [
+        Interaction(between: ("soil", "soil"), restitution: 0.5, static_friction: 0.5,
+                    rolling_friction: 0.1, surface_energy: 0.0),
+        Interaction(between: ("soil", "steel"), restitution: 0.5, static_friction: 0.4,
+                    rolling_friction: 0.05, surface_energy: 0.0),
+    ],
+    factories: [Factory(name: "fill", material: "soil",
+        region: Box(min: (-0.022, -0.022, 0.005), max: (0.022, 0.022, 0.06)),
+        radius: Uniform(min: 0.0018, max: 0.0022), count: Some(300))],
+    geometries: [Geometry(name: "bin", material: "steel",
+        shape: Box(min: (-0.025, -0.025, 0.0), max: (0.025, 0.025, 0.08), open: [Top]))],
+    output: Output(mcap: "pour.mcap", frame_every: 0.05, probe_every: Some(0.002)),
+)"#;
+
+fn campaign_file(dir: &Path, design: &str, analysis: &str) -> PathBuf {
+    std::fs::write(dir.join("pour.ron"), TEMPLATE).unwrap();
+    let text = format!(
+        r#"Campaign(
+    name: "pour",
+    template: "pour.ron",
+    parameters: [
+        Parameter(path: "interactions[soil,soil].static_friction", range: (0.3, 0.7), name: Some("mu")),
+        Parameter(path: "interactions[soil,steel].static_friction", range: (0.2, 0.6), name: Some("mu_wall")),
+        Parameter(path: "materials.soil.density", range: (2000.0, 2800.0), name: Some("density")),
+    ],
+    design: {design},
+    checkpoint_every: Some(0.05),
+    responses: {{
+        "floor_fz": Series(topic: "/geometry/bin/wrench", field: "force_n_z", stat: Mean,
+                           window: Time(0.2, 0.25)),
+        "height": BedHeight(),
+        "phi": SolidFraction(min: (-0.02, -0.02, 0.0), max: (0.02, 0.02, 0.01)),
+    }},
+    analysis: {analysis},
+)"#
+    );
+    let p = dir.join("campaign.ron");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn soilbin(args: &[&str]) -> std::process::Output {
+    let out = Command::new(bin()).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "soilbin {args:?}: {}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn result(dir: &Path, k: usize) -> serde_json::Value {
+    let p = dir.join(format!("trials/{k:04}/result.json"));
+    let text = std::fs::read_to_string(&p).unwrap_or_else(|_| panic!("{}", p.display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn plan_run_analyse_a_sensitivity_campaign() {
+    let root = temp_dir("sensitivity");
+    let file = campaign_file(&root, "LatinHypercube(6)", "Sensitivity");
+    let dir = root.join("runs");
+    let d = dir.to_str().unwrap();
+    let out = soilbin(&["campaign", "plan", file.to_str().unwrap(), "--dir", d]);
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("6 trials"));
+    assert!(dir.join("trials/0005/scene.ron").exists());
+    soilbin(&["campaign", "run", d, "--quiet", "--jobs", "2"]);
+    let again = soilbin(&["campaign", "run", d, "--quiet"]);
+    assert!(
+        String::from_utf8_lossy(&again.stdout).starts_with("0 trials run now"),
+        "{}",
+        String::from_utf8_lossy(&again.stdout)
+    );
+    let st = soilbin(&["campaign", "status", d]);
+    assert!(String::from_utf8_lossy(&st.stdout).starts_with("6 trials: 6 done"));
+    // the floor carries the bed's weight, less what the walls hold by friction
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    for (k, t) in m["trials"].as_array().unwrap().iter().enumerate() {
+        let r = result(&dir, k);
+        let density = t["values"][2].as_f64().unwrap();
+        // 300 spheres of radii uniform in [1.8, 2.2] mm: E[r³] = (b⁴ − a⁴) / (4(b − a))
+        let (a, b) = (0.0018f64, 0.0022f64);
+        let mean_cube = (b.powi(4) - a.powi(4)) / (4.0 * (b - a));
+        let weight = 300.0 * 4.0 / 3.0 * std::f64::consts::PI * mean_cube * density * 9.81;
+        let fz = -r["responses"]["floor_fz"]["Ok"].as_f64().unwrap();
+        // the draw of radii makes the bed's weight uncertain by about 1 % (300 spheres)
+        assert!(
+            fz > 0.75 * weight && fz < 1.03 * weight,
+            "floor {fz} N of a weight near {weight} N"
+        );
+        let phi = r["responses"]["phi"]["Ok"].as_f64().unwrap();
+        assert!((0.35..0.65).contains(&phi), "solid fraction {phi}");
+    }
+    let a = soilbin(&["campaign", "analyse", d]);
+    let text = String::from_utf8_lossy(&a.stdout);
+    assert!(text.contains("elasticity to mu"), "{text}");
+    let csv = std::fs::read_to_string(dir.join("analysis/responses.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7, "{csv}");
+    assert!(
+        std::fs::metadata(dir.join("analysis/tornado-floor_fz.png"))
+            .unwrap()
+            .len()
+            > 1000
+    );
+    let md = std::fs::read_to_string(dir.join("analysis/sensitivity.md")).unwrap();
+    assert!(md.contains("| density |"), "{md}");
+}
+
+/// A path that leads nowhere is refused before anything runs, naming the campaign file's line.
+#[test]
+fn a_bad_path_is_refused_with_its_line() {
+    let root = temp_dir("badpath");
+    let file = campaign_file(&root, "Grid(2)", "Table");
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("materials.soil.density", "materials.clay.density");
+    std::fs::write(&file, &text).unwrap();
+    let out = Command::new(bin())
+        .args(["campaign", "plan", file.to_str().unwrap(), "--dir"])
+        .arg(root.join("runs"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = text
+        .lines()
+        .position(|l| l.contains("materials.clay"))
+        .unwrap()
+        + 1;
+    assert!(
+        err.contains("parameters[2].path")
+            && err.contains(&format!(":{line}:"))
+            && err.contains("soil, steel"),
+        "{err}"
+    );
+}
+
+/// A trial killed after its first checkpoint resumes from it and ends with the responses of the
+/// trial run straight through, bit for bit.
+#[test]
+fn a_killed_trial_resumes_to_the_same_responses() {
+    let root = temp_dir("resume");
+    let file = campaign_file(&root, "Grid(2)", "Table");
+    let (straight, killed) = (root.join("straight"), root.join("killed"));
+    for d in [&straight, &killed] {
+        soilbin(&[
+            "campaign",
+            "plan",
+            file.to_str().unwrap(),
+            "--dir",
+            d.to_str().unwrap(),
+        ]);
+    }
+    soilbin(&[
+        "campaign",
+        "trial",
+        straight.to_str().unwrap(),
+        "--index",
+        "3",
+    ]);
+    let mut child = Command::new(bin())
+        .args([
+            "campaign",
+            "trial",
+            killed.to_str().unwrap(),
+            "--index",
+            "3",
+        ])
+        .spawn()
+        .unwrap();
+    let log = killed.join("trials/0003/trial.mcap");
+    let t0 = std::time::Instant::now();
+    loop {
+        let has = soilbin_log::read_messages(&log, &["/checkpoint"])
+            .map(|r| !r.messages.is_empty())
+            .unwrap_or(false);
+        if has {
+            break;
+        }
+        assert!(t0.elapsed().as_secs() < 120, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !killed.join("trials/0003/result.json").exists(),
+        "killed before it finished"
+    );
+    let st = soilbin(&["campaign", "status", killed.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&st.stdout).contains("1 partial"));
+    let out = soilbin(&[
+        "campaign",
+        "trial",
+        killed.to_str().unwrap(),
+        "--index",
+        "3",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("resumed from log segment 0"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let (a, b) = (result(&straight, 3), result(&killed, 3));
+    assert_eq!(a["responses"], b["responses"], "resumed responses differ");
+    assert_eq!(b["segments"].as_array().unwrap().len(), 2);
+}
