@@ -166,3 +166,19 @@ fn a_killed_trial_resumes_to_the_same_responses() {
     assert_eq!(a["responses"], b["responses"], "resumed responses differ");
     assert_eq!(b["segments"].as_array().unwrap().len(), 2);
 }
+
+/// The shipped example campaign plans: its template and every path resolve, every trial builds.
+#[test]
+fn the_shipped_example_campaign_plans() {
+    let root = temp_dir("shipped");
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("calibration/pour-sensitivity.ron");
+    let out = soilbin(&[
+        "campaign",
+        "plan",
+        file.to_str().unwrap(),
+        "--dir",
+        root.join("runs").to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("8 trials"));
+}
