@@ -4,7 +4,8 @@ use crate::CliError;
 use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
-    analysis::analyse, load_campaign_file, plan, run_all, run_trial, status, TrialState,
+    analysis::analyse, load_campaign_file, plan, plan::preflight, run_all, run_trial, status,
+    TrialState,
 };
 use std::path::PathBuf;
 
@@ -18,6 +19,9 @@ pub enum Action {
         /// The campaign directory to create.
         #[arg(long)]
         dir: PathBuf,
+        /// Steps of the first trial timed to estimate the campaign's cost (0: no probe).
+        #[arg(long, default_value_t = 100)]
+        probe_steps: u64,
     },
     /// Run the trials that are not done on this machine.
     Run {
@@ -79,7 +83,11 @@ pub enum Action {
 /// `soilbin campaign ACTION`.
 pub fn campaign(action: Action) -> Result<(), CliError> {
     match action {
-        Action::Plan { file, dir } => {
+        Action::Plan {
+            file,
+            dir,
+            probe_steps,
+        } => {
             let c = load_campaign_file(&file).map_err(CliError::scene)?;
             let p = plan(&c, &dir).map_err(CliError::input)?;
             let m = &p.manifest;
@@ -91,6 +99,19 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
                 m.responses.len(),
                 dir.display()
             );
+            if probe_steps > 0 {
+                let f = preflight(&dir, probe_steps).map_err(CliError::failed)?;
+                println!(
+                    "estimated {:.2} core-hours ({} steps a trial of {} particles; the probe took {:.2} s for {} steps on {} threads) and {:.0} MB of logs",
+                    f.core_hours,
+                    f.steps_per_trial,
+                    f.particles,
+                    f.probe.0,
+                    f.probe.1,
+                    f.threads,
+                    f.log_bytes / 1e6
+                );
+            }
         }
         Action::Run {
             dir,

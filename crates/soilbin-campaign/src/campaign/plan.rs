@@ -245,3 +245,77 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlanError> {
     std::fs::write(&tmp, bytes).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(io)
 }
+
+/// What a campaign will cost, estimated before anything runs from a short timed probe of its first
+/// trial: the probe's cost per step times the trial's steps, and the log a trial writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preflight {
+    /// Trials.
+    pub trials: usize,
+    /// Steps each trial takes (from its start to its end).
+    pub steps_per_trial: u64,
+    /// Particles in the probe (at the trial's start).
+    pub particles: usize,
+    /// Wall-clock seconds of the probe and the steps it took.
+    pub probe: (f64, u64),
+    /// Threads the probe ran on.
+    pub threads: usize,
+    /// Estimated core-hours of the whole campaign.
+    pub core_hours: f64,
+    /// Estimated bytes of logs of the whole campaign.
+    pub log_bytes: f64,
+}
+
+/// Times `probe_steps` steps of the campaign's first trial (nothing written) and estimates the
+/// campaign's core-hours and disk.
+pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
+    use soilbin_cosim::{MemorySink, NoArm, OutputPlan, Run};
+    let m = Manifest::read(dir)?;
+    let tdir = m.trial_dir(dir, 0).ok_or(PlanError::NoTrial(0, 0))?;
+    let setup = crate::scene_run::open_scene(&tdir.join("scene.ron"))
+        .map_err(|e| PlanError::Trial(m.trials[0].id.clone(), Box::new(e)))?;
+    let scene = setup.loaded.scene.clone();
+    let sim = setup.built.sim;
+    let (t0, dt, n) = (sim.time(), sim.dt(), sim.particles().len());
+    let steps_per_trial = ((scene.time.end - t0) / dt).ceil().max(0.0) as u64;
+    let steps = probe_steps.min(steps_per_trial).max(1);
+    let state_bytes = soilbin_log::checkpoint::encode(&Default::default(), &sim.state())
+        .map(|b| b.len())
+        .unwrap_or(0) as f64;
+    let plan = OutputPlan {
+        end: t0 + steps as f64 * dt,
+        frame_every: f64::INFINITY,
+        ..Default::default()
+    };
+    let drive: Box<dyn soilbin_cosim::ArmDrive> = match &setup.built.mechanism {
+        Some(mech) => mech.drive().map_err(|e| PlanError::Log(e.to_string()))?,
+        None => Box::new(NoArm),
+    };
+    let mut run = Run::new(sim, drive, MemorySink::default(), plan);
+    let started = std::time::Instant::now();
+    let _ = run.run_to_end(&mut |_| {});
+    let wall = started.elapsed().as_secs_f64();
+    let threads = rayon::current_num_threads();
+    let span = scene.time.end - t0;
+    let o = &scene.output;
+    let frames = span / o.frame_every;
+    let checkpoints = o.checkpoint_every.map(|c| span / c).unwrap_or(0.0) + 1.0;
+    let series = o
+        .probe_every
+        .map(|p| span / p)
+        .unwrap_or(steps_per_trial as f64);
+    let per_trial_bytes = frames * n as f64 * 24.0
+        + checkpoints * state_bytes
+        + series * 160.0 * (scene.geometries.len() + 2) as f64;
+    let trials = m.trials.len();
+    Ok(Preflight {
+        trials,
+        steps_per_trial,
+        particles: n,
+        probe: (wall, steps),
+        threads,
+        core_hours: wall / steps as f64 * steps_per_trial as f64 * threads as f64 * trials as f64
+            / 3600.0,
+        log_bytes: per_trial_bytes * trials as f64,
+    })
+}
