@@ -4,8 +4,8 @@ use crate::CliError;
 use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
-    analysis::analyse, load_campaign_file, plan, plan::preflight, run_all, run_trial, status,
-    TrialState,
+    analysis::analyse, load_campaign_file, plan, plan::preflight, plan::verify, run_all, run_trial,
+    status, TrialState,
 };
 use std::path::PathBuf;
 
@@ -77,6 +77,14 @@ pub enum Action {
     Analyse {
         /// The campaign directory.
         dir: PathBuf,
+    },
+    /// Add verification trials with fresh seeds at the calibrated point of the last `analyse`.
+    Verify {
+        /// The campaign directory.
+        dir: PathBuf,
+        /// Seeds (trials) to add.
+        #[arg(long, default_value_t = 5)]
+        seeds: u32,
     },
 }
 
@@ -168,12 +176,78 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
                     );
                 }
             }
+            if let Some(cal) = &a.calibration {
+                print_calibration(cal);
+            }
             for f in &a.files {
                 println!("wrote {}", f.display());
             }
         }
+        Action::Verify { dir, seeds } => {
+            let p = dir.join("analysis/calibrated.json");
+            let text = std::fs::read_to_string(&p).map_err(|e| {
+                CliError::input(format!(
+                    "{}: {e} (run `soilbin campaign analyse` on a calibration first)",
+                    p.display()
+                ))
+            })?;
+            let v: serde_json::Value = serde_json::from_str(&text).map_err(CliError::input)?;
+            let values: Vec<f64> = v["values"]
+                .as_array()
+                .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+                .unwrap_or_default();
+            let added = verify(&dir, &values, seeds).map_err(CliError::failed)?;
+            println!(
+                "{} verification trials added at {values:?} ({} … {}); run them with `soilbin campaign run {}`",
+                added.len(),
+                added.first().map(|t| t.id.as_str()).unwrap_or(""),
+                added.last().map(|t| t.id.as_str()).unwrap_or(""),
+                dir.display()
+            );
+        }
     }
     Ok(())
+}
+
+/// The calibration's findings, as `analyse` prints them.
+fn print_calibration(cal: &soilbin_campaign::campaign::calibrate::Calibrated) {
+    use soilbin_campaign::campaign::calibrate::Found;
+    match &cal.found {
+        Found::Point {
+            values,
+            se,
+            on_edge,
+            ..
+        } => {
+            let v: Vec<String> = values
+                .iter()
+                .zip(se)
+                .map(|(v, e)| format!("{v:.6} ± {e:.6}"))
+                .collect();
+            println!("calibrated: {}", v.join(", "));
+            if !on_edge.is_empty() {
+                println!("on the edge of the tested range: {}", on_edge.join(", "));
+            }
+        }
+        Found::Family { message, .. } => println!("{message}"),
+        Found::Undetermined(why) => println!("no calibration: {why}"),
+    }
+    for v in &cal.verdicts {
+        println!(
+            "verification of {}: {:.4} against the target, difference {:+.4} in [{:+.4}, {:+.4}], margin ±{}: {}",
+            v.response,
+            v.simulated.mean,
+            v.tost.difference,
+            v.tost.interval.0,
+            v.tost.interval.1,
+            v.tost.margin,
+            if v.tost.equivalent {
+                "equivalent (TOST)"
+            } else {
+                "not shown equivalent (TOST)"
+            }
+        );
+    }
 }
 
 /// `soilbin campaign run DIR`.

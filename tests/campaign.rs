@@ -14,6 +14,7 @@
 mod pour;
 
 use pour::*;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 #[test]
@@ -181,4 +182,104 @@ fn the_shipped_example_campaign_plans() {
         root.join("runs").to_str().unwrap(),
     ]);
     assert!(String::from_utf8_lossy(&out.stdout).starts_with("8 trials"));
+}
+
+/// Replaces the campaign file's parameters and analysis.
+fn calibration_file(dir: &Path, parameters: &str, design: &str, analysis: &str) -> PathBuf {
+    let file = campaign_file(dir, design, analysis);
+    let text = std::fs::read_to_string(&file).unwrap();
+    let (a, b) = (
+        text.find("parameters: [").unwrap(),
+        text.find("    ],\n    design").unwrap(),
+    );
+    let text = format!("{}parameters: [\n{parameters}\n{}", &text[..a], &text[b..]);
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+/// A calibration of the particle density against a target floor force: the surface is inverted,
+/// the verification trials at the calibrated density (fresh seeds) meet the target by TOST within a
+/// margin of 5 % of the force (the random draw of 300 radii alone moves the bed's weight by about
+/// 1.5 %), and the calibrated material file carries the value and who made it.
+#[test]
+fn a_calibration_inverts_and_its_verification_meets_the_target() {
+    let root = temp_dir("calibrate");
+    let file = calibration_file(
+        &root,
+        r#"        Parameter(path: "materials.soil.density", range: (2000.0, 2800.0), name: Some("density")),"#,
+        "Grid(5)",
+        r#"Calibrate(targets: {
+            "floor_fz": MeanSd(mean: -0.235, sd: 0.002, n: 5, margin: 0.012),
+        })"#,
+    );
+    let dir = root.join("runs");
+    let d = dir.to_str().unwrap();
+    soilbin(&[
+        "campaign",
+        "plan",
+        file.to_str().unwrap(),
+        "--dir",
+        d,
+        "--probe-steps",
+        "0",
+    ]);
+    soilbin(&["campaign", "run", d, "--quiet"]);
+    let a = soilbin(&["campaign", "analyse", d]);
+    let text = String::from_utf8_lossy(&a.stdout).to_string();
+    let density: f64 = text
+        .split("calibrated: ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!((2000.0..2800.0).contains(&density), "{text}");
+    let mat = std::fs::read_to_string(dir.join("analysis/pour-calibrated.ron")).unwrap();
+    assert!(
+        mat.contains("made_by: Some(MadeBy(") && mat.contains(&format!("{density:.3}")[..6]),
+        "{mat}"
+    );
+    soilbin(&["campaign", "verify", d, "--seeds", "4"]);
+    soilbin(&["campaign", "run", d, "--quiet"]);
+    let a = soilbin(&["campaign", "analyse", d]);
+    let text = String::from_utf8_lossy(&a.stdout).to_string();
+    assert!(
+        text.contains("verification of floor_fz")
+            && text.contains("equivalent (TOST)")
+            && !text.contains("not shown"),
+        "{text}"
+    );
+}
+
+/// Two parameters and one target: not a point but a curve, and the analysis says a second
+/// response is needed.
+#[test]
+fn one_target_for_two_parameters_reports_the_family() {
+    let root = temp_dir("family");
+    let file = calibration_file(
+        &root,
+        r#"        Parameter(path: "materials.soil.density", range: (2000.0, 2800.0), name: Some("density")),
+        Parameter(path: "interactions[soil,soil].static_friction", range: (0.3, 0.7), name: Some("mu")),"#,
+        "Grid(3)",
+        r#"Calibrate(targets: {"floor_fz": MeanSd(mean: -0.235, sd: 0.002, n: 5)})"#,
+    );
+    let dir = root.join("runs");
+    let d = dir.to_str().unwrap();
+    soilbin(&[
+        "campaign",
+        "plan",
+        file.to_str().unwrap(),
+        "--dir",
+        d,
+        "--probe-steps",
+        "0",
+    ]);
+    soilbin(&["campaign", "run", d, "--quiet"]);
+    let a = soilbin(&["campaign", "analyse", d]);
+    let text = String::from_utf8_lossy(&a.stdout).to_string();
+    assert!(
+        text.contains("a second response with a target is needed"),
+        "{text}"
+    );
+    let curve = std::fs::read_to_string(dir.join("analysis/iso-response.csv")).unwrap();
+    assert!(curve.lines().count() > 20, "{curve}");
 }

@@ -38,6 +38,7 @@ pub fn open_scene(path: &Path) -> Result<SceneSetup, SceneError> {
     let loaded = soilbin_scene::load(path)?;
     let mut built = soilbin_scene::build(&loaded)?;
     let mut warnings = std::mem::take(&mut built.warnings);
+    warnings.extend(soilbin_scene::include_warnings(&loaded));
     if let Some(from) = &loaded.scene.start_from {
         if let Some(w) = restore(&loaded, from, &mut built.sim)? {
             warnings.push(w);

@@ -40,7 +40,7 @@ pub mod values;
 
 pub use build::{build, Built, SceneMechanism, TwoWaySetup, RPM};
 pub use error::{locate, SceneError, Seg};
-pub use load::{load, LoadedScene};
+pub use load::{include_warnings, load, LoadedScene};
 pub use mechanism::{load_mechanism, mechanism_model, LoadedMechanism, MechanismModel};
 pub use parse::{parse, parse_as};
 pub use schema::Scene;

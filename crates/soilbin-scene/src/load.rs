@@ -112,3 +112,41 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
         expanded,
     })
 }
+
+/// Warnings for the scene's included material files made by a calibration with another engine
+/// version or other contact-law options than this scene runs with.
+pub fn include_warnings(ls: &LoadedScene) -> Vec<String> {
+    let mut out = Vec::new();
+    for inc in &ls.scene.includes {
+        let file = ls.resolve(inc);
+        let Ok(text) = std::fs::read_to_string(&file) else {
+            continue;
+        };
+        let Ok(mf) = parse_as::<MaterialsFile>(&file, &text) else {
+            continue;
+        };
+        let Some(m) = mf.made_by else { continue };
+        let here = env!("CARGO_PKG_VERSION");
+        let commit = option_env!("SOILBIN_GIT_COMMIT");
+        if m.version != here
+            || (commit.is_some() && m.git_commit.is_some() && m.git_commit.as_deref() != commit)
+        {
+            out.push(format!(
+                "{} was calibrated with soilbin {}{} and this is soilbin {here}{}: the calibrated values may not hold",
+                file.display(),
+                m.version,
+                m.git_commit.map(|c| format!(" ({c})")).unwrap_or_default(),
+                commit.map(|c| format!(" ({c})")).unwrap_or_default()
+            ));
+        }
+        if m.contact_model != ls.scene.contact_model {
+            out.push(format!(
+                "{} was calibrated with contact-law options {:?} and this scene runs with {:?}: the calibrated values may not hold",
+                file.display(),
+                m.contact_model,
+                ls.scene.contact_model
+            ));
+        }
+    }
+    out
+}

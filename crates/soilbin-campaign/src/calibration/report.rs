@@ -241,7 +241,19 @@ fn material_file(
         }
         let _ = writeln!(mat, "        {},", ron::to_string(&i).map_err(ron)?);
     }
-    mat.push_str("    ],\n)\n");
+    mat.push_str("    ],\n");
+    let made_by = soilbin_scene::schema::MadeBy {
+        version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: option_env!("SOILBIN_GIT_COMMIT").map(str::to_string),
+        contact_model: t.contact_model,
+        by: format!("soilbin calibrate {}", campaign.path.display()),
+    };
+    let _ = writeln!(
+        mat,
+        "    made_by: Some({}),",
+        ron::to_string(&made_by).map_err(ron)?
+    );
+    mat.push_str(")\n");
     Ok(mat)
 }
 

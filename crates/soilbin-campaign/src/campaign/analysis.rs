@@ -1,16 +1,19 @@
 //! What `campaign analyse` computes from the finished trials, never running one:
-//! - the responses' table (`analysis/responses.csv`, one row a trial, and `analysis/table.md`);
+//! - the responses' table (`analysis/responses.csv`, one row a trial);
 //! - for `Sensitivity`: per response, the elasticities at the centre of the ranges,
 //!   E_j = (∂y/∂x_j)(x_j,c / y_c), from a least-squares plane y = b0 + Σ b_j x_j over the design points
 //!   (seeds averaged), with 95 % intervals from the fit's standard errors (Student's t); with a Morris
 //!   design also μ*_j = mean |EE_j| and σ_j = SD(EE_j) of the elementary effects
 //!   EE_j = (y(x + Δe_j) − y(x)) / Δ in fractions of the range (Morris 1991; Campolongo et al. 2007);
-//!   `analysis/sensitivity.md` and a tornado plot a response (`analysis/tornado-<name>.png`).
+//!   `analysis/sensitivity.md` and a tornado plot a response (`analysis/tornado-<name>.png`);
+//! - for `Calibrate`: see [`super::calibrate`].
 
 use super::design::{morris_delta, DesignDef};
 use super::file::{AnalysisDef, CampaignFile};
+use super::linalg::least_squares;
+use super::plan::campaign_of;
 use super::plan::Manifest;
-use super::trial::{campaign_of, read_result};
+use super::trial::read_result;
 use crate::calibration::fit::t975;
 use crate::error::PlanError;
 use soilbin_log::plot::{tornado, Bar};
@@ -40,55 +43,10 @@ pub struct Analysis {
     pub sensitivity: BTreeMap<String, Vec<Sensitivity>>,
     /// The response at the centre of the ranges, by the plane.
     pub centre: BTreeMap<String, f64>,
+    /// The calibration (with `Calibrate`).
+    pub calibration: Option<super::calibrate::Calibrated>,
     /// Files written.
     pub files: Vec<PathBuf>,
-}
-
-/// Solves the least-squares problem min |X b − y| by the normal equations; returns b and
-/// (XᵀX)⁻¹, or None when singular.
-pub fn least_squares(x: &[Vec<f64>], y: &[f64]) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
-    let p = x.first()?.len();
-    let mut a = vec![vec![0.0; 2 * p]; p];
-    let mut rhs = vec![0.0; p];
-    for (row, &yi) in x.iter().zip(y) {
-        for i in 0..p {
-            rhs[i] += row[i] * yi;
-            for j in 0..p {
-                a[i][j] += row[i] * row[j];
-            }
-        }
-    }
-    for (i, r) in a.iter_mut().enumerate() {
-        r[p + i] = 1.0;
-    }
-    // Gauss–Jordan with partial pivoting on [XᵀX | I]
-    for c in 0..p {
-        let piv = (c..p).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[piv][c].abs() < 1e-300 {
-            return None;
-        }
-        a.swap(c, piv);
-        let d = a[c][c];
-        for v in a[c].iter_mut() {
-            *v /= d;
-        }
-        for r in 0..p {
-            if r != c {
-                let f = a[r][c];
-                if f != 0.0 {
-                    let pivot_row = a[c].clone();
-                    for (v, pv) in a[r].iter_mut().zip(pivot_row) {
-                        *v -= f * pv;
-                    }
-                }
-            }
-        }
-    }
-    let inv: Vec<Vec<f64>> = a.iter().map(|r| r[p..].to_vec()).collect();
-    let b = (0..p)
-        .map(|i| (0..p).map(|j| inv[i][j] * rhs[j]).sum())
-        .collect();
-    Some((b, inv))
 }
 
 /// Each design point's parameter values and mean response over its seeds (points whose trials all
@@ -284,13 +242,19 @@ pub fn analyse(dir: &Path) -> Result<Analysis, PlanError> {
         }
         write("sensitivity.md", &md, &mut a.files)?;
     }
+    if let Some(cal) = c.analysis.calibration() {
+        let first = dir.join("trials").join(&m.trials[0].id).join("scene.ron");
+        let cal = super::calibrate::calibrate(&out, &c, &cal, &m, &results, &first)?;
+        a.files.extend(cal.files.iter().cloned());
+        a.calibration = Some(cal);
+    }
     Ok(a)
 }
 
 /// One row a trial: index, point, seed, parameters, responses (empty where missing).
 fn responses_csv(m: &Manifest, results: &[Option<BTreeMap<String, f64>>]) -> String {
     let mut csv = format!(
-        "index,point,seed,{},{}\n",
+        "index,point,seed,verification,{},{}\n",
         m.parameters.join(","),
         m.responses.join(",")
     );
@@ -335,21 +299,4 @@ fn sensitivity_table(name: &str, s: &[Sensitivity], y_c: f64) -> String {
         );
     }
     md
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn least_squares_recovers_a_plane() {
-        let x: Vec<Vec<f64>> = (0..6)
-            .map(|i| vec![1.0, i as f64, (i * i % 5) as f64])
-            .collect();
-        let y: Vec<f64> = x.iter().map(|r| 2.0 + 3.0 * r[1] - 0.5 * r[2]).collect();
-        let (b, _) = least_squares(&x, &y).unwrap();
-        for (got, want) in b.iter().zip([2.0, 3.0, -0.5]) {
-            assert!((got - want).abs() < 1e-9, "{b:?}");
-        }
-    }
 }

@@ -97,6 +97,102 @@ pub enum AnalysisDef {
     /// Sensitivity of every response: Morris μ*, σ (with a Morris design) and elasticities at the
     /// centre from a linear fit, with 95 % intervals; a tornado plot per response.
     Sensitivity,
+    /// The parameters that meet the targets: response surfaces, their inversion with uncertainty, and
+    /// the verification's equivalence test.
+    Calibrate {
+        /// Targets by response name.
+        targets: BTreeMap<String, TargetDef>,
+        /// Level of the equivalence test, default 0.05.
+        #[serde(default = "alpha")]
+        alpha: f64,
+        /// Power the verification's seeds are sized for, default 0.8.
+        #[serde(default = "power")]
+        power: f64,
+    },
+}
+
+impl AnalysisDef {
+    /// The calibration, for `Calibrate`.
+    pub fn calibration(&self) -> Option<CalibrateDef> {
+        match self {
+            AnalysisDef::Calibrate {
+                targets,
+                alpha,
+                power,
+            } => Some(CalibrateDef {
+                targets: targets.clone(),
+                alpha: *alpha,
+                power: *power,
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// A calibration: the targets the responses must meet, and the verification's test.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrateDef {
+    /// Targets by response name.
+    pub targets: BTreeMap<String, TargetDef>,
+    /// Level of the equivalence test.
+    pub alpha: f64,
+    /// Power the verification's seeds are sized for.
+    pub power: f64,
+}
+
+fn alpha() -> f64 {
+    0.05
+}
+fn power() -> f64 {
+    0.8
+}
+fn margin() -> f64 {
+    1.0
+}
+
+/// A measured target of one response, with the margin of its equivalence test.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum TargetDef {
+    /// The lab's samples.
+    Samples {
+        /// The values.
+        values: Vec<f64>,
+        /// The equivalence margin ±δ (the response's unit), default 1.
+        #[serde(default = "margin")]
+        margin: f64,
+    },
+    /// The lab's mean, standard deviation and number of samples.
+    MeanSd {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation.
+        sd: f64,
+        /// Samples.
+        n: u32,
+        /// The equivalence margin ±δ (the response's unit), default 1.
+        #[serde(default = "margin")]
+        margin: f64,
+    },
+}
+
+impl TargetDef {
+    /// The target as a sample (n, mean, SD).
+    pub fn sample(&self) -> super::stats::Sample {
+        match self {
+            TargetDef::Samples { values, .. } => super::stats::Sample::of(values),
+            TargetDef::MeanSd { mean, sd, n, .. } => super::stats::Sample {
+                n: *n as f64,
+                mean: *mean,
+                sd: *sd,
+            },
+        }
+    }
+    /// The equivalence margin.
+    pub fn margin(&self) -> f64 {
+        match self {
+            TargetDef::Samples { margin, .. } | TargetDef::MeanSd { margin, .. } => *margin,
+        }
+    }
 }
 
 /// A campaign file read and checked.
@@ -193,6 +289,9 @@ pub fn load_campaign_file(path: &Path) -> Result<LoadedCampaignFile, SceneError>
             ));
         }
     }
+    if let Some(cal) = d.analysis.calibration() {
+        check_calibration(&c, &cal)?;
+    }
     if d.analysis == AnalysisDef::Sensitivity && d.parameters.len() < 2 && !d.design.is_morris() {
         return Err(c.err(
             &[key("analysis")],
@@ -200,4 +299,48 @@ pub fn load_campaign_file(path: &Path) -> Result<LoadedCampaignFile, SceneError>
         ));
     }
     Ok(c)
+}
+
+/// Checks a calibration's targets against the responses, and its level and power.
+fn check_calibration(c: &LoadedCampaignFile, cal: &CalibrateDef) -> Result<(), SceneError> {
+    let here = |f: &str| vec![key("analysis"), key(f)];
+    if cal.targets.is_empty() {
+        return Err(c.err(&here("targets"), "expected at least one target"));
+    }
+    for (name, t) in &cal.targets {
+        let at = [key("analysis"), key("targets"), key(name)];
+        if !c.def.responses.contains_key(name) {
+            let known: Vec<&String> = c.def.responses.keys().collect();
+            return Err(c.err(
+                &at,
+                format!("expected a target for one of the responses {known:?}, found `{name}`"),
+            ));
+        }
+        let s = t.sample();
+        if !(s.n >= 2.0 && s.mean.is_finite() && s.sd.is_finite() && s.sd >= 0.0) {
+            return Err(c.err(
+                &at,
+                "expected at least two samples (or n ≥ 2) with a finite mean and SD",
+            ));
+        }
+        if !(t.margin() > 0.0 && t.margin().is_finite()) {
+            return Err(c.err(
+                &at,
+                format!("expected a positive margin, found {}", t.margin()),
+            ));
+        }
+    }
+    if !(cal.alpha > 0.0 && cal.alpha < 0.5) {
+        return Err(c.err(
+            &here("alpha"),
+            format!("expected a level in (0, 0.5), found {}", cal.alpha),
+        ));
+    }
+    if !(cal.power > 0.5 && cal.power < 1.0) {
+        return Err(c.err(
+            &here("power"),
+            format!("expected a power in (0.5, 1), found {}", cal.power),
+        ));
+    }
+    Ok(())
 }

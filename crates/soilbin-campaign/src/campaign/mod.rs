@@ -12,12 +12,16 @@
 //! the status), [`slurm`] (job arrays), [`responses`] (numbers from logs), [`analysis`].
 
 pub mod analysis;
+pub mod calibrate;
 pub mod design;
 pub mod file;
+pub mod inversion;
+pub mod linalg;
 pub mod plan;
 pub mod responses;
 pub mod runner;
 pub mod slurm;
+pub mod stats;
 pub mod trial;
 
 pub use file::{load_campaign_file, CampaignFile, LoadedCampaignFile};

@@ -4,7 +4,7 @@
 //! parameter value the engine refuses is reported before anything runs.
 
 use super::design::Point;
-use super::file::LoadedCampaignFile;
+use super::file::{CampaignFile, LoadedCampaignFile};
 use crate::error::PlanError;
 use serde::{Deserialize, Serialize};
 use soilbin_scene::error::{key, Seg};
@@ -55,6 +55,9 @@ pub struct TrialEntry {
     /// (trajectory, step, parameter moved) of a Morris point.
     #[serde(default)]
     pub morris: Option<(usize, usize, Option<usize>)>,
+    /// A verification trial at a calibrated point (fresh seeds), not part of the design.
+    #[serde(default)]
+    pub verification: bool,
 }
 
 /// A campaign directory's manifest: everything `run`, `trial`, `status` and `analyse` need.
@@ -209,6 +212,7 @@ pub fn plan(c: &LoadedCampaignFile, dir: &Path) -> Result<Planned, PlanError> {
                 u: p.u.clone(),
                 values: values.clone(),
                 morris: p.morris,
+                verification: false,
             });
         }
     }
@@ -318,4 +322,90 @@ pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
             / 3600.0,
         log_bytes: per_trial_bytes * trials as f64,
     })
+}
+
+/// Adds `seeds` verification trials (seeds 1001, 1002, …) at the parameter values `values` to the
+/// campaign in `dir`: a new point, built from the first trial's scene; returns the new trials.
+pub fn verify(dir: &Path, values: &[f64], seeds: u32) -> Result<Vec<TrialEntry>, PlanError> {
+    let mut m = Manifest::read(dir)?;
+    let c = campaign_of(dir)?;
+    if values.len() != c.parameters.len() {
+        return Err(PlanError::Log(format!(
+            "expected {} parameter values, found {}",
+            c.parameters.len(),
+            values.len()
+        )));
+    }
+    let first = m.trial_dir(dir, 0).ok_or(PlanError::NoTrial(0, 0))?;
+    let base = soilbin_scene::load(&first.join("scene.ron"))
+        .map_err(|e| PlanError::Trial(m.trials[0].id.clone(), Box::new(e)))?
+        .scene;
+    let point = m.trials.iter().map(|t| t.point).max().unwrap_or(0) + 1;
+    let first_seed = 1001 + m.trials.iter().filter(|t| t.verification).count() as u64;
+    let mut added = Vec::new();
+    for seed in first_seed..first_seed + seeds as u64 {
+        let index = m.trials.len();
+        let id = format!("{index:04}");
+        let mut scene = base.clone();
+        for (q, v) in c.parameters.iter().zip(values) {
+            soilbin_scene::paths::set(&mut scene, &q.path, *v)
+                .map_err(|e| PlanError::Log(e.to_string()))?;
+        }
+        scene.seed = seed;
+        scene.name = format!("{}-{id}", m.name);
+        let tdir = dir.join("trials").join(&id);
+        std::fs::create_dir_all(&tdir).map_err(|source| PlanError::Io {
+            path: tdir.clone(),
+            source,
+        })?;
+        let path = tdir.join("scene.ron");
+        write_scene(
+            &path,
+            &scene,
+            &format!("verification trial {id} (seed {seed}) at the calibrated point"),
+        )?;
+        let ls =
+            soilbin_scene::load(&path).map_err(|e| PlanError::Trial(id.clone(), Box::new(e)))?;
+        soilbin_scene::build(&ls).map_err(|e| PlanError::Trial(id.clone(), Box::new(e)))?;
+        let u = c
+            .parameters
+            .iter()
+            .zip(values)
+            .map(|(q, v)| {
+                let (lo, hi) = q.range;
+                match q.scale {
+                    super::file::Scale::Linear => (v - lo) / (hi - lo),
+                    super::file::Scale::Log => (v.ln() - lo.ln()) / (hi.ln() - lo.ln()),
+                }
+            })
+            .collect();
+        let t = TrialEntry {
+            index,
+            id,
+            point,
+            seed,
+            u,
+            values: values.to_vec(),
+            morris: None,
+            verification: true,
+        };
+        m.trials.push(t.clone());
+        added.push(t);
+    }
+    let json = serde_json::to_string_pretty(&m).map_err(|e| PlanError::Manifest {
+        path: dir.join(MANIFEST),
+        reason: e.to_string(),
+    })?;
+    write_atomically(&dir.join(MANIFEST), json.as_bytes())?;
+    Ok(added)
+}
+
+/// The campaign file copied into a campaign directory.
+pub fn campaign_of(dir: &Path) -> Result<CampaignFile, PlanError> {
+    let path = dir.join("campaign.ron");
+    let text = std::fs::read_to_string(&path).map_err(|source| PlanError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    soilbin_scene::parse_as(&path, &text).map_err(|e| PlanError::Template(Box::new(e)))
 }

@@ -8,8 +8,7 @@
 //! - when it ends, its responses are read from its segments and written atomically to `result.json`;
 //!   a trial that failed (an instability) writes `failed.json` with the diagnosis instead.
 
-use super::file::CampaignFile;
-use super::plan::{write_atomically, write_scene, Manifest};
+use super::plan::{campaign_of, write_atomically, write_scene, Manifest};
 use super::responses::{evaluate, TrialLogs};
 use crate::error::PlanError;
 use crate::scene_run::{open_scene, RunOptions, SceneRun};
@@ -51,16 +50,6 @@ pub enum TrialState {
     },
     /// The run failed (the engine's diagnosis); recorded in `failed.json`.
     Failed(String),
-}
-
-/// The campaign file copied into a campaign directory.
-pub fn campaign_of(dir: &Path) -> Result<CampaignFile, PlanError> {
-    let path = dir.join("campaign.ron");
-    let text = std::fs::read_to_string(&path).map_err(|source| PlanError::Io {
-        path: path.clone(),
-        source,
-    })?;
-    soilbin_scene::parse_as(&path, &text).map_err(|e| PlanError::Template(Box::new(e)))
 }
 
 /// The log segment `k` of a trial: `trial.mcap`, then `trial.1.mcap`, …

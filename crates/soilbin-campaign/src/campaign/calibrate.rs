@@ -1,0 +1,420 @@
+//! The `Calibrate` analysis: response surfaces of the targeted responses over the design, their
+//! inversion for the parameters that meet the targets (or, with fewer targets than parameters, the
+//! family of solutions), the calibrated material file, and — once verification trials at the
+//! calibrated point have run (`campaign verify`) — the equivalence test of each response against
+//! its target and the seeds a test of the asked power needs.
+
+use super::file::{CalibrateDef, CampaignFile, Scale};
+use super::inversion::{invert, iso_curve, Goal, Surface};
+use super::plan::Manifest;
+use super::stats::{seeds_for_power, tost, Sample, Tost};
+use crate::error::PlanError;
+use soilbin_log::plot::{plot_series, Series};
+use soilbin_scene::schema::{MadeBy, MaterialsFile};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Per trial, its responses (None: not finished).
+pub type Results = [Option<BTreeMap<String, f64>>];
+
+/// What the targets say about the parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Found {
+    /// One point: the values, their standard errors, and the parameters whose value lies on the
+    /// tested range's edge (the range should be widened there).
+    Point {
+        /// Calibrated values.
+        values: Vec<f64>,
+        /// Their standard errors.
+        se: Vec<f64>,
+        /// χ² of the targets there.
+        chi2: f64,
+        /// Parameters on the edge of their range.
+        on_edge: Vec<String>,
+    },
+    /// A family of solutions: fewer targets than parameters. For two parameters and one target,
+    /// the iso-response curve in the parameters' values.
+    Family {
+        /// The curve, where traced.
+        curve: Vec<(f64, f64)>,
+        /// What is needed.
+        message: String,
+    },
+    /// The design does not determine the surfaces.
+    Undetermined(String),
+}
+
+/// A verification's test of one response.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// The response.
+    pub response: String,
+    /// The simulated sample at the calibrated point.
+    pub simulated: Sample,
+    /// The test.
+    pub tost: Tost,
+    /// Seeds a test of the asked power needs, when the margin allows it.
+    pub seeds_needed: Option<u32>,
+}
+
+/// What the calibration found.
+#[derive(Debug, Clone)]
+pub struct Calibrated {
+    /// The surfaces, by response.
+    pub surfaces: BTreeMap<String, Surface>,
+    /// The parameters.
+    pub found: Found,
+    /// The verification's verdicts (none before `campaign verify` trials have run).
+    pub verdicts: Vec<Verdict>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Each design point's (unit coordinates, mean response) over its seeds, verification trials left
+/// out; and the pooled seed-to-seed SD where points have several seeds.
+fn design_points(
+    m: &Manifest,
+    results: &Results,
+    name: &str,
+) -> (Vec<(Vec<f64>, f64)>, Option<f64>) {
+    let mut by: BTreeMap<usize, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    for (t, r) in m.trials.iter().zip(results) {
+        if t.verification {
+            continue;
+        }
+        if let Some(v) = r.as_ref().and_then(|r| r.get(name)) {
+            by.entry(t.point)
+                .or_insert_with(|| (t.u.clone(), vec![]))
+                .1
+                .push(*v);
+        }
+    }
+    let (mut ss, mut df) = (0.0, 0.0);
+    for (_, ys) in by.values() {
+        if ys.len() > 1 {
+            let s = Sample::of(ys);
+            ss += s.sd * s.sd * (s.n - 1.0);
+            df += s.n - 1.0;
+        }
+    }
+    let points = by
+        .into_values()
+        .map(|(u, ys)| (u, ys.iter().sum::<f64>() / ys.len() as f64))
+        .collect();
+    (points, (df > 0.0).then(|| (ss / df).sqrt()))
+}
+
+/// d value / d u of a parameter at fraction u.
+fn value_slope(q: &super::file::ParameterDef, u: f64) -> f64 {
+    let (lo, hi) = q.range;
+    match q.scale {
+        Scale::Linear => hi - lo,
+        Scale::Log => q.value(u) * (hi / lo).ln(),
+    }
+}
+
+/// Runs the calibration analysis into `out`.
+pub fn calibrate(
+    out: &Path,
+    c: &CampaignFile,
+    cal: &CalibrateDef,
+    m: &Manifest,
+    results: &Results,
+    first_scene: &Path,
+) -> Result<Calibrated, PlanError> {
+    let k = c.parameters.len();
+    let mut surfaces = BTreeMap::new();
+    let mut undetermined = Vec::new();
+    for name in cal.targets.keys() {
+        let (pts, _) = design_points(m, results, name);
+        match Surface::fit(&pts) {
+            Some(s) => {
+                surfaces.insert(name.clone(), s);
+            }
+            None => undetermined.push(format!(
+                "{name}: {} finished design points do not determine a quadratic surface in {k} parameters (it needs {} points over at least three levels of each: Grid(3), BoxBehnken or a LatinHypercube)",
+                pts.len(),
+                (k + 1) * (k + 2) / 2 + 1
+            )),
+        }
+    }
+    let found = if !undetermined.is_empty() {
+        Found::Undetermined(undetermined.join("; "))
+    } else if cal.targets.len() >= k {
+        let goals: Vec<Goal> = cal
+            .targets
+            .iter()
+            .map(|(name, t)| {
+                let s = t.sample();
+                Goal {
+                    surface: &surfaces[name],
+                    target: s.mean,
+                    target_se: s.sd / s.n.sqrt(),
+                }
+            })
+            .collect();
+        match invert(&goals, k) {
+            Some(inv) => Found::Point {
+                values: c
+                    .parameters
+                    .iter()
+                    .zip(&inv.u)
+                    .map(|(q, u)| q.value(*u))
+                    .collect(),
+                se: (0..k)
+                    .map(|i| {
+                        inv.covariance[i][i].max(0.0).sqrt()
+                            * value_slope(&c.parameters[i], inv.u[i])
+                    })
+                    .collect(),
+                chi2: inv.chi2,
+                on_edge: inv
+                    .on_boundary
+                    .iter()
+                    .map(|&i| c.parameters[i].label().to_string())
+                    .collect(),
+            },
+            None => Found::Undetermined("the inversion failed".into()),
+        }
+    } else {
+        let (name, t) = cal
+            .targets
+            .iter()
+            .next()
+            .expect("a target (checked at load)");
+        let curve = if k == 2 {
+            iso_curve(&surfaces[name], t.sample().mean, 100)
+                .into_iter()
+                .map(|(a, b)| (c.parameters[0].value(a), c.parameters[1].value(b)))
+                .collect()
+        } else {
+            vec![]
+        };
+        Found::Family {
+            curve,
+            message: format!(
+                "{} target(s) for {k} parameters fix a {}-dimensional family of solutions, not a point: a second response with a target is needed (e.g. the bulk density beside the angle of repose)",
+                cal.targets.len(),
+                k - cal.targets.len()
+            ),
+        }
+    };
+    let verdicts = verdicts(cal, m, results);
+    let mut files = Vec::new();
+    write_outputs(
+        out,
+        c,
+        cal,
+        &surfaces,
+        &found,
+        &verdicts,
+        first_scene,
+        &mut files,
+    )?;
+    Ok(Calibrated {
+        surfaces,
+        found,
+        verdicts,
+        files,
+    })
+}
+
+/// The equivalence tests of the verification trials, one a target.
+fn verdicts(cal: &CalibrateDef, m: &Manifest, results: &Results) -> Vec<Verdict> {
+    cal.targets
+        .iter()
+        .filter_map(|(name, t)| {
+            let sim: Vec<f64> = m
+                .trials
+                .iter()
+                .zip(results)
+                .filter(|(tr, _)| tr.verification)
+                .filter_map(|(_, r)| r.as_ref().and_then(|r| r.get(name)).copied())
+                .collect();
+            if sim.len() < 2 {
+                return None;
+            }
+            let s = Sample::of(&sim);
+            let lab = t.sample();
+            Some(Verdict {
+                response: name.clone(),
+                simulated: s,
+                tost: tost(s, lab, t.margin(), cal.alpha),
+                seeds_needed: seeds_for_power(s.sd, lab, t.margin(), cal.alpha, cal.power),
+            })
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_outputs(
+    out: &Path,
+    c: &CampaignFile,
+    cal: &CalibrateDef,
+    surfaces: &BTreeMap<String, Surface>,
+    found: &Found,
+    verdicts: &[Verdict],
+    first_scene: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), PlanError> {
+    let io = |path: PathBuf| move |source| PlanError::Io { path, source };
+    let mut md = format!(
+        "# {} — calibration\n\n| response | target | surface R² | surface s |\n|---|---|---|---|\n",
+        c.name
+    );
+    for (name, t) in &cal.targets {
+        let s = t.sample();
+        let (r2, sd) = surfaces
+            .get(name)
+            .map(|x| (x.r2, x.s))
+            .unwrap_or((f64::NAN, f64::NAN));
+        let _ = writeln!(
+            md,
+            "| {name} | {:.4} ± {:.4} (SD, n = {}) | {r2:.4} | {sd:.4} |",
+            s.mean, s.sd, s.n
+        );
+    }
+    match found {
+        Found::Point {
+            values,
+            se,
+            chi2,
+            on_edge,
+        } => {
+            md.push_str("\n| parameter | calibrated | standard error |\n|---|---|---|\n");
+            for ((q, v), e) in c.parameters.iter().zip(values).zip(se) {
+                let _ = writeln!(md, "| {} | {v:.6} | {e:.6} |", q.label());
+            }
+            let _ = writeln!(
+                md,
+                "\nχ² of the targets at the calibrated point: {chi2:.3}."
+            );
+            if !on_edge.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "On the edge of the tested range: {} — widen the range and plan again.",
+                    on_edge.join(", ")
+                );
+            }
+            let json = serde_json::json!({ "values": values, "se": se }).to_string();
+            let p = out.join("calibrated.json");
+            std::fs::write(&p, json).map_err(io(p.clone()))?;
+            files.push(p);
+            let mat = material_file(c, values, first_scene)?;
+            let p = out.join(format!("{}-calibrated.ron", c.name));
+            std::fs::write(&p, mat).map_err(io(p.clone()))?;
+            files.push(p);
+        }
+        Found::Family { curve, message } => {
+            let _ = writeln!(md, "\n{message}.");
+            if !curve.is_empty() {
+                let p = out.join("iso-response.csv");
+                let mut csv = format!("{},{}\n", c.parameters[0].label(), c.parameters[1].label());
+                for (a, b) in curve {
+                    let _ = writeln!(csv, "{a},{b}");
+                }
+                std::fs::write(&p, csv).map_err(io(p.clone()))?;
+                files.push(p);
+                let plot = out.join("iso-response.png");
+                let series = [Series {
+                    name: "meets the target".into(),
+                    points: curve.clone(),
+                }];
+                plot_series(
+                    &series,
+                    &[],
+                    (c.parameters[0].label(), c.parameters[1].label()),
+                    &plot,
+                    "The family of solutions",
+                    false,
+                )
+                .map_err(|e| PlanError::Log(e.to_string()))?;
+                files.push(plot);
+            }
+        }
+        Found::Undetermined(why) => {
+            let _ = writeln!(md, "\nNo calibration: {why}.");
+        }
+    }
+    md.push_str(&verdict_table(verdicts));
+    let p = out.join("calibration.md");
+    std::fs::write(&p, md).map_err(io(p.clone()))?;
+    files.push(p);
+    Ok(())
+}
+
+/// The first trial's materials and interactions with the calibrated values set, as a material file
+/// that scenes include, with who made it.
+fn material_file(
+    c: &CampaignFile,
+    values: &[f64],
+    first_scene: &Path,
+) -> Result<String, PlanError> {
+    let mut scene = soilbin_scene::load(first_scene)
+        .map_err(|e| PlanError::Trial("0000".into(), Box::new(e)))?
+        .scene;
+    for (q, v) in c.parameters.iter().zip(values) {
+        soilbin_scene::paths::set(&mut scene, &q.path, *v)
+            .map_err(|e| PlanError::Log(e.to_string()))?;
+    }
+    let file = MaterialsFile {
+        materials: scene.materials.clone(),
+        interactions: scene.interactions.clone(),
+        made_by: Some(MadeBy {
+            version: env!("CARGO_PKG_VERSION").into(),
+            git_commit: option_env!("SOILBIN_GIT_COMMIT").map(str::to_string),
+            contact_model: scene.contact_model,
+            by: format!("soilbin campaign analyse ({})", c.name),
+        }),
+    };
+    let pretty = ron::ser::PrettyConfig::default().struct_names(true);
+    let body =
+        ron::ser::to_string_pretty(&file, pretty).map_err(|e| PlanError::Log(e.to_string()))?;
+    let values: Vec<String> = c
+        .parameters
+        .iter()
+        .zip(values)
+        .map(|(q, v)| format!("{} = {v}", q.label()))
+        .collect();
+    Ok(format!(
+        "// Calibrated by campaign {}: {}.\n{body}\n",
+        c.name,
+        values.join(", ")
+    ))
+}
+
+/// The verification's table (or how to get one).
+fn verdict_table(verdicts: &[Verdict]) -> String {
+    let mut md = String::new();
+    if verdicts.is_empty() {
+        md.push_str("\nNo verification yet: `soilbin campaign verify DIR` adds trials with fresh seeds at the calibrated point.\n");
+    } else {
+        md.push_str("\n| response | verification (mean ± SD, n) | difference, 90 % interval | margin | TOST | seeds for the power |\n|---|---|---|---|---|---|\n");
+        for v in verdicts {
+            let t = &v.tost;
+            let _ = writeln!(
+                md,
+                "| {} | {:.4} ± {:.4} ({}) | {:+.4} [{:+.4}, {:+.4}] | ±{} | {} (p = {:.3}) | {} |",
+                v.response,
+                v.simulated.mean,
+                v.simulated.sd,
+                v.simulated.n,
+                t.difference,
+                t.interval.0,
+                t.interval.1,
+                t.margin,
+                if t.equivalent {
+                    "equivalent"
+                } else {
+                    "not shown equivalent"
+                },
+                t.p,
+                v.seeds_needed
+                    .map(|n| n.to_string())
+                    .unwrap_or_else(|| "the lab's scatter uses up the margin".into())
+            );
+        }
+    }
+    md
+}
