@@ -137,3 +137,30 @@ fn impossible_funnel_is_refused_with_its_line() {
         + 1;
     assert!(err.contains(&format!(":{line}:")), "line {line}: {err}");
 }
+
+/// The shipped calibration campaigns load and their trials build (the default one's 13,000-sphere
+/// funnel trial included), without running them.
+#[test]
+fn shipped_calibration_campaigns_check() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for name in ["sweet-potato-soil.ron", "ci-reduced.ron"] {
+        let c = soilbin_campaign::calibration::file::load_campaign(
+            &root.join("calibration").join(name),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let scene = soilbin_campaign::calibration::funnel::trial_scene(&c, 0.1, 1, "x.mcap");
+        let text = ron::ser::to_string(&scene).unwrap();
+        let ls = soilbin_scene::LoadedScene {
+            path: root.join("calibration").join("trial.ron"),
+            text: text.clone(),
+            scene,
+            expanded: text,
+        };
+        let built = soilbin_scene::build(&ls).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            built.sim.particles().len() as u64,
+            c.def.trial.count,
+            "{name}"
+        );
+    }
+}

@@ -7,16 +7,28 @@
 //! the funnel trial generator, the fit and bracket logic with any trial runner, the local executor
 //! and the outputs).
 //!
-//! A calibration campaign with a closure as trial runner, so its logic runs without trials:
+//! A calibration campaign with a closure as trial runner, so its logic runs without trials: the
+//! bracket filled to four levels, the verification's seeds sized for a TOST of power 0.8, and the
+//! test passed.
 //!
 //! ```
-//! use soilbin_campaign::calibration::{calibrate, Plan, TrialOutcome};
-//! let plan = Plan { lab_angles_deg: vec![35.0, 36.0], levels: vec![0.0, 0.5], seeds_per_level: 1,
-//!     max_added_levels: 2 };
+//! use soilbin_campaign::calibration::{calibrate, Equivalence, Plan, TrialOutcome};
+//! let plan = Plan {
+//!     lab_angles_deg: vec![35.0, 36.0, 35.5],
+//!     levels: vec![0.0, 0.5],
+//!     seeds_per_level: 2,
+//!     max_added_levels: 4,
+//!     levels_inside: 4,
+//!     equivalence: Some(Equivalence { margin_deg: 1.0, alpha: 0.05, power: 0.8, max_seeds: 8 }),
+//! };
+//! // a "trial": 30° + 20° per J/m², ±0.3° by seed
+//! let trial = |g: f64, seed: u64| 30.0 + 20.0 * g + if seed % 2 == 0 { 0.3 } else { -0.3 };
 //! let c = calibrate(&plan, |batch| Ok::<_, std::convert::Infallible>(
-//!     batch.iter().map(|r| TrialOutcome::Measured(30.0 + 20.0 * r.surface_energy)).collect()))
+//!     batch.iter().map(|r| TrialOutcome::Measured(trial(r.surface_energy, r.seed))).collect()))
 //!     .unwrap();
 //! assert!((c.surface_energy.0 - 0.275).abs() < 1e-9); // (35.5° − 30°) / 20° per J/m²
+//! assert_eq!(c.levels().len(), 4);
+//! assert!(c.tost.unwrap().equivalent);
 //! ```
 
 #![warn(missing_docs)]

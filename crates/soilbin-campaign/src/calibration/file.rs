@@ -35,6 +35,22 @@ pub struct CampaignDef {
     /// Most levels the bracket search may add, default 4.
     #[serde(default = "four")]
     pub max_added_levels: u32,
+    /// Levels the fit's range must hold once it brackets the lab mean, default none beyond the
+    /// bracket (files before this field); at least 4 lets the fit show curvature.
+    #[serde(default)]
+    pub levels_inside: Option<u32>,
+    /// Margin of the verification's equivalence test against the lab angles (deg), default 1.
+    #[serde(default)]
+    pub margin_deg: Option<f64>,
+    /// Level of the equivalence test, default 0.05.
+    #[serde(default)]
+    pub alpha: Option<f64>,
+    /// Power the verification's seeds are sized for, default 0.8.
+    #[serde(default)]
+    pub power: Option<f64>,
+    /// Most verification seeds a round, default 12.
+    #[serde(default)]
+    pub max_verification_seeds: Option<u32>,
     /// Output folder, relative to the campaign file.
     pub output: String,
 }
@@ -256,6 +272,7 @@ pub fn load_campaign(path: &Path) -> Result<LoadedCampaign, SceneError> {
     if def.jobs == Some(0) {
         return Err(at(&[k("jobs")], "expected at least 1 job".into()));
     }
+    check_statistics(&def, &at)?;
     check_trial(&def.trial, &at)?;
     let t = &def.trial;
     let tk = |s: &str| [k("trial"), k(s)];
@@ -385,6 +402,48 @@ fn check_trial(t: &TrialDef, at: &dyn Fn(&[Seg], String) -> SceneError) -> Resul
         return Err(at(
             &tk("stop"),
             "expected positive speed, angle change, window and check interval".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks the verification's statistics: margin, level, power, seeds.
+fn check_statistics(
+    def: &CampaignDef,
+    at: &dyn Fn(&[Seg], String) -> SceneError,
+) -> Result<(), SceneError> {
+    let k = |s: &str| key(s);
+    for (field, v, ok, what) in [
+        (
+            "margin_deg",
+            def.margin_deg,
+            def.margin_deg.is_none_or(|m| m > 0.0 && m.is_finite()),
+            "a positive margin (deg)",
+        ),
+        (
+            "alpha",
+            def.alpha,
+            def.alpha.is_none_or(|a| a > 0.0 && a < 0.5),
+            "a level in (0, 0.5)",
+        ),
+        (
+            "power",
+            def.power,
+            def.power.is_none_or(|p| p > 0.5 && p < 1.0),
+            "a power in (0.5, 1)",
+        ),
+    ] {
+        if !ok {
+            return Err(at(
+                &[k(field)],
+                format!("expected {what}, found {}", v.unwrap_or(f64::NAN)),
+            ));
+        }
+    }
+    if def.max_verification_seeds.is_some_and(|n| n < 2) {
+        return Err(at(
+            &[k("max_verification_seeds")],
+            "expected at least 2".into(),
         ));
     }
     Ok(())

@@ -107,8 +107,12 @@ pub struct Fit {
     pub residual: f64,
     /// Pooled seed-to-seed SD of one trial (deg); 0 with one seed per level.
     pub seed_sd: f64,
-    /// Covariance of the coefficients from the seed scatter (deg², per unit of γ^(i+j)).
+    /// Covariance of the coefficients (deg², per unit of γ^(i+j)), from the larger of the seed
+    /// scatter and the level means' scatter about the curve.
     pub covariance: [[f64; 3]; 3],
+    /// The level means' misfit about the curve as the SD of one trial (deg), where the levels
+    /// outnumber the coefficients; None for a curve through every level (its own error unknown).
+    pub misfit_sd: Option<f64>,
     /// The tested range of γ.
     pub range: (f64, f64),
 }
@@ -122,7 +126,7 @@ impl Fit {
     pub fn slope(&self, g: f64) -> f64 {
         self.coef[1] + 2.0 * self.coef[2] * g
     }
-    /// Standard deviation of the fitted curve at γ (deg), from the seed scatter.
+    /// Standard deviation of the fitted curve at γ (deg), from the seed scatter and the misfit.
     pub fn sd_at(&self, g: f64) -> f64 {
         let x = [1.0, g, g * g];
         let k = if self.quadratic { 3 } else { 2 };
@@ -182,6 +186,16 @@ fn least_squares(levels: &[Level], degree: usize, seed_sd: f64) -> Option<Fit> {
     let c = solve(ata, atb, k)?;
     let mut coef = [0.0; 3];
     coef[..k].copy_from_slice(&c[..k]);
+    let fit = |g: f64| coef[0] + coef[1] * g + coef[2] * g * g;
+    // the variance of one trial about the fitted curve: the seed scatter, or the weighted residual
+    // variance of the level means when it is larger (the curve's own misfit), where the levels
+    // outnumber the coefficients
+    let weighted_ss: f64 = levels
+        .iter()
+        .map(|l| l.angles.len() as f64 * (stats(&l.angles).mean - fit(l.surface_energy)).powi(2))
+        .sum();
+    let misfit_var = (levels.len() > k).then(|| weighted_ss / (levels.len() - k) as f64);
+    let var = seed_sd.powi(2).max(misfit_var.unwrap_or(0.0));
     // covariance σ² (AᵀWA)⁻¹, column by column
     let mut covariance = [[0.0; 3]; 3];
     for j in 0..k {
@@ -189,10 +203,9 @@ fn least_squares(levels: &[Level], degree: usize, seed_sd: f64) -> Option<Fit> {
         e[j] = 1.0;
         let col = solve(ata, e, k)?;
         for i in 0..k {
-            covariance[i][j] = seed_sd * seed_sd * col[i];
+            covariance[i][j] = var * col[i];
         }
     }
-    let fit = |g: f64| coef[0] + coef[1] * g + coef[2] * g * g;
     let residual = (levels
         .iter()
         .map(|l| (stats(&l.angles).mean - fit(l.surface_energy)).powi(2))
@@ -213,6 +226,7 @@ fn least_squares(levels: &[Level], degree: usize, seed_sd: f64) -> Option<Fit> {
         residual,
         seed_sd,
         covariance,
+        misfit_sd: misfit_var.map(f64::sqrt),
         range: (lo, hi),
     })
 }

@@ -52,6 +52,13 @@ pub fn run_campaign(
         levels: d.surface_energy_levels.clone(),
         seeds_per_level: d.seeds_per_level,
         max_added_levels: d.max_added_levels,
+        levels_inside: d.levels_inside.unwrap_or(0),
+        equivalence: Some(super::Equivalence {
+            margin_deg: d.margin_deg.unwrap_or(1.0),
+            alpha: d.alpha.unwrap_or(0.05),
+            power: d.power.unwrap_or(0.8),
+            max_seeds: d.max_verification_seeds.unwrap_or(12),
+        }),
     };
     let mut distinct = plan.levels.clone();
     distinct.sort_by(f64::total_cmp);

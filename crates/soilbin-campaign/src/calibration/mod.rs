@@ -14,6 +14,7 @@
 //!     levels: vec![0.0, 0.1],
 //!     seeds_per_level: 2,
 //!     max_added_levels: 4,
+//!     ..Plan::default()
 //! };
 //! let c = calibrate(&plan, |batch| {
 //!     Ok::<_, std::convert::Infallible>(batch.iter().map(|r| {
@@ -32,11 +33,14 @@ pub mod funnel;
 pub mod local;
 pub mod radii;
 pub mod report;
+mod search;
 pub mod trials;
+
+pub use search::calibrate;
 
 pub use local::{run_campaign, CampaignError};
 
-use fit::{fit, invert, stats, Fit, FitError, Level, Next, Stats};
+use fit::{Fit, FitError, Level, Stats};
 
 /// What one trial is asked to do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,16 +102,36 @@ pub struct ArchedTrial {
 }
 
 /// The campaign's plan.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Plan {
     /// The lab's angles of repose (deg).
     pub lab_angles_deg: Vec<f64>,
     /// Surface-energy levels to start from (J/m²).
     pub levels: Vec<f64>,
-    /// Trials (seeds 1, 2, …) per level; the verification runs as many fresh seeds (1001, …).
+    /// Trials (seeds 1, 2, …) per level; the verification runs as many fresh seeds (1001, …) or, with
+    /// an equivalence test, as many as its power needs.
     pub seeds_per_level: u32,
-    /// Most levels the bracket search may add.
+    /// Most levels the search may add (to bracket, to fill the bracket, after a failed verification).
     pub max_added_levels: u32,
+    /// Levels the fit's range must hold once it brackets the lab mean (0: the bracket alone, as
+    /// campaign files before this field): added in the gap around the calibrated value, so the fit
+    /// can show curvature.
+    pub levels_inside: u32,
+    /// The verification's equivalence test against the lab samples (None: reported, not tested).
+    pub equivalence: Option<Equivalence>,
+}
+
+/// The verification's two one-sided tests against the lab samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Equivalence {
+    /// Margin ±δ (deg).
+    pub margin_deg: f64,
+    /// Level α.
+    pub alpha: f64,
+    /// Power the verification's seeds are sized for.
+    pub power: f64,
+    /// Most verification seeds a round.
+    pub max_seeds: u32,
 }
 
 /// A finished calibration.
@@ -123,8 +147,15 @@ pub struct Calibration<T> {
     pub surface_energy: (f64, f64),
     /// The lab's statistics.
     pub lab: Stats,
-    /// The verification trials' statistics.
+    /// The verification trials' statistics (the last round's).
     pub verification: Stats,
+    /// The calibrated value's uncertainty in parts: through the fit (seed scatter and the surface's
+    /// own misfit) and from the lab mean's standard error (J/m²).
+    pub uncertainty_parts: (f64, f64),
+    /// The last verification's equivalence test, with an equivalence plan and two or more seeds.
+    pub tost: Option<crate::campaign::stats::Tost>,
+    /// Verifications that failed the test and became levels (the bracket refined around them).
+    pub failed_verifications: u32,
 }
 
 impl<T: Observation> Calibration<T> {
@@ -201,212 +232,6 @@ pub fn levels_of<T: Observation>(trials: &[Trial<T>]) -> Vec<Level> {
         .collect()
 }
 
-/// The requests of one level: seeds 1 … n (or 1001 … for the verification).
-fn batch(surface_energy: f64, seeds: u32, verification: bool) -> Vec<TrialRequest> {
-    let first = if verification { 1001 } else { 1 };
-    (0..seeds as u64)
-        .map(|k| TrialRequest {
-            surface_energy,
-            seed: first + k,
-            verification,
-        })
-        .collect()
-}
-
-/// Runs the calibration of `plan`, handing batches of trials to `run_trials`.
-pub fn calibrate<T, E, F>(
-    plan: &Plan,
-    mut run_trials: F,
-) -> Result<Calibration<T>, CalibrationError<E>>
-where
-    T: Observation,
-    E: std::error::Error + 'static,
-    F: FnMut(&[TrialRequest]) -> Result<Vec<TrialOutcome<T>>, E>,
-{
-    let lab = stats(&plan.lab_angles_deg);
-    let mut levels = plan.levels.clone();
-    levels.sort_by(f64::total_cmp);
-    levels.dedup();
-    let mut trials: Vec<Trial<T>> = Vec::new();
-    let mut arched: Vec<ArchedTrial> = Vec::new();
-    let mut run = |requests: Vec<TrialRequest>,
-                   trials: &mut Vec<Trial<T>>,
-                   arched: &mut Vec<ArchedTrial>|
-     -> Result<(), CalibrationError<E>> {
-        let outcomes = run_trials(&requests).map_err(CalibrationError::Trials)?;
-        if outcomes.len() != requests.len() {
-            return Err(CalibrationError::Count {
-                asked: requests.len(),
-                got: outcomes.len(),
-            });
-        }
-        for (request, o) in requests.into_iter().zip(outcomes) {
-            match o {
-                TrialOutcome::Measured(result) => trials.push(Trial { request, result }),
-                TrialOutcome::Arched(arching) => arched.push(ArchedTrial { request, arching }),
-            }
-        }
-        Ok(())
-    };
-    let first: Vec<TrialRequest> = levels
-        .iter()
-        .flat_map(|&g| batch(g, plan.seeds_per_level, false))
-        .collect();
-    run(first, &mut trials, &mut arched)?;
-    let mut added = 0;
-    let (fitted, gamma, sigma) = loop {
-        match next_step(&trials, &arched, lab.mean)? {
-            Step::Done(f, g, s) => {
-                let stuck = lowest_arched(&arched);
-                trials.retain(|t| t.request.surface_energy < stuck);
-                break (f, g, s);
-            }
-            Step::Level(next) => {
-                if added >= plan.max_added_levels {
-                    return Err(not_bracketed(&trials, &arched, lab.mean, added));
-                }
-                added += 1;
-                run(
-                    batch(next, plan.seeds_per_level, false),
-                    &mut trials,
-                    &mut arched,
-                )?;
-            }
-        }
-    };
-    // verification at the calibrated value, fresh seeds
-    let before = arched.len();
-    run(
-        batch(gamma, plan.seeds_per_level, true),
-        &mut trials,
-        &mut arched,
-    )?;
-    if let Some(a) = arched.get(before) {
-        return Err(CalibrationError::VerificationArched {
-            surface_energy: a.request.surface_energy,
-            seed: a.request.seed,
-            held: a.arching.held,
-            total: a.arching.total,
-        });
-    }
-    let verification = stats(
-        &trials
-            .iter()
-            .filter(|t| t.request.verification)
-            .map(|t| t.result.angle_deg())
-            .collect::<Vec<_>>(),
-    );
-    Ok(Calibration {
-        trials,
-        arched,
-        fit: fitted,
-        surface_energy: (gamma, sigma),
-        lab,
-        verification,
-    })
-}
-
-/// The lowest surface energy at which a funnel arched (∞ when none did).
-fn lowest_arched(arched: &[ArchedTrial]) -> f64 {
-    arched
-        .iter()
-        .map(|a| a.request.surface_energy)
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// The trials below surface energy `stuck` (the levels the funnel can measure).
-fn below<T: Observation>(trials: &[Trial<T>], stuck: f64) -> Vec<Trial<T>> {
-    trials
-        .iter()
-        .filter(|t| t.request.surface_energy < stuck)
-        .cloned()
-        .collect()
-}
-
-/// What the bracket search does next.
-enum Step {
-    /// Calibrated: the fit, γ and its uncertainty.
-    Done(Fit, f64, f64),
-    /// Run this level and look again.
-    Level(f64),
-}
-
-/// The bracket rule over the trials so far: a level where any seed arched is above the funnel's
-/// reach and bounds the bracket instead; between the highest measurable level and the lowest arched
-/// one the next level goes halfway, or a quarter of the way up from zero (cohesion acts strongly: the
-/// useful range is often far below).
-fn next_step<T: Observation, E: std::error::Error + 'static>(
-    trials: &[Trial<T>],
-    arched: &[ArchedTrial],
-    target: f64,
-) -> Result<Step, CalibrationError<E>> {
-    let stuck = lowest_arched(arched);
-    let levels = levels_of(&below(trials, stuck));
-    let below_stuck = |top: f64| {
-        if top <= 0.0 {
-            0.25 * stuck
-        } else {
-            0.5 * (top + stuck)
-        }
-    };
-    if levels.len() < 2 {
-        if !stuck.is_finite() {
-            return Err(CalibrationError::TooFewLevels);
-        }
-        let top = levels.last().map(|l| l.surface_energy).unwrap_or(0.0);
-        return Ok(Step::Level(below_stuck(top)));
-    }
-    let f = fit(&levels)?;
-    Ok(match invert(&f, target)? {
-        Next::Calibrated {
-            surface_energy,
-            uncertainty,
-        } => Step::Done(f, surface_energy, uncertainty),
-        Next::AddLevel(g) if g >= stuck => Step::Level(below_stuck(f.range.1)),
-        Next::AddLevel(g) => Step::Level(g),
-    })
-}
-
-/// The error of a bracket search that ran out of levels, with what was measured and what arched.
-fn not_bracketed<T: Observation, E: std::error::Error + 'static>(
-    trials: &[Trial<T>],
-    arched: &[ArchedTrial],
-    lab_mean: f64,
-    added: u32,
-) -> CalibrationError<E> {
-    let measured = levels_of(&below(trials, lowest_arched(arched)))
-        .iter()
-        .map(|l| {
-            format!(
-                "{:.2}° at {:.3} J/m²",
-                stats(&l.angles).mean,
-                l.surface_energy
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(", ");
-    let a = arched
-        .iter()
-        .map(|a| {
-            format!(
-                "{:.3} J/m² seed {}: {} of {} particles stayed in the funnel",
-                a.request.surface_energy, a.request.seed, a.arching.held, a.arching.total
-            )
-        })
-        .collect::<Vec<_>>()
-        .join("; ");
-    CalibrationError::NotBracketed {
-        lab_mean,
-        added,
-        measured,
-        arched: if a.is_empty() {
-            String::new()
-        } else {
-            format!("; arched: {a}")
-        },
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -417,6 +242,7 @@ mod tests {
             levels,
             seeds_per_level: 2,
             max_added_levels: 4,
+            ..Plan::default()
         }
     }
 
@@ -477,5 +303,59 @@ mod tests {
         })
         .unwrap_err();
         assert!(matches!(e, CalibrationError::Count { got: 0, .. }), "{e}");
+    }
+
+    /// A curved response bracketed by two levels: the line's answer fails the equivalence test, its
+    /// verification becomes a level, and the curve fitted through three levels passes.
+    #[test]
+    fn a_failed_verification_refines_the_fit() {
+        let truth = |g: f64| 30.0 + 40.0 * g - 60.0 * g * g;
+        let plan = Plan {
+            lab_angles_deg: vec![33.5, 34.0, 34.5, 34.0],
+            levels: vec![0.0, 0.5],
+            seeds_per_level: 2,
+            max_added_levels: 3,
+            levels_inside: 0,
+            equivalence: Some(Equivalence {
+                margin_deg: 1.0,
+                alpha: 0.05,
+                power: 0.8,
+                max_seeds: 6,
+            }),
+        };
+        let c = calibrate(&plan, |batch| {
+            Ok::<_, std::convert::Infallible>(
+                batch
+                    .iter()
+                    .map(|r| {
+                        let noise = if r.seed % 2 == 0 { 0.3 } else { -0.3 };
+                        TrialOutcome::Measured(truth(r.surface_energy) + noise)
+                    })
+                    .collect(),
+            )
+        })
+        .unwrap();
+        assert!(c.failed_verifications >= 1);
+        assert!(c.fit.quadratic);
+        let root = (40.0 - (1600.0f64 - 960.0).sqrt()) / 120.0;
+        assert!(
+            (c.surface_energy.0 - root).abs() < 0.5 * c.surface_energy.1,
+            "{:?} against {root}",
+            c.surface_energy
+        );
+        // every verification round had fresh seeds
+        let mut seeds: Vec<u64> = c
+            .trials
+            .iter()
+            .filter(|t| t.request.seed > 1000)
+            .map(|t| t.request.seed)
+            .collect();
+        let n = seeds.len();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(seeds.len(), n);
+        assert!(c.tost.unwrap().equivalent);
+        let (fit, lab) = c.uncertainty_parts;
+        assert!(fit > 0.0 && lab > 0.0 && (c.surface_energy.1 - fit.hypot(lab)).abs() < 1e-15);
     }
 }

@@ -36,14 +36,50 @@ pub fn uncertainty(c: &Calibration<FunnelResult>) -> String {
     }
 }
 
+/// The verification's equivalence test and the uncertainty's parts, as a line of the table.
+pub fn equivalence_line(c: &Calibration<FunnelResult>) -> String {
+    let (fit, lab) = c.uncertainty_parts;
+    let parts = format!(
+        "Uncertainty: {fit:.4} J/m² through the fit (seed scatter and the fit's own misfit), {lab:.4} J/m² from the lab mean's standard error."
+    );
+    let failed = if c.failed_verifications > 0 {
+        format!(
+            " {} earlier verification(s) failed the test and became levels.",
+            c.failed_verifications
+        )
+    } else {
+        String::new()
+    };
+    match &c.tost {
+        Some(t) => format!(
+            "{parts} Equivalence with the lab (TOST, ±{}°): difference {:+.2}°, 90 % interval [{:+.2}, {:+.2}]° — **{}** (p = {:.3}).{failed}",
+            t.margin,
+            t.difference,
+            t.interval.0,
+            t.interval.1,
+            if t.equivalent { "equivalent" } else { "not shown equivalent" },
+            t.p
+        ),
+        None => format!("{parts} No equivalence test: it needs at least two verification seeds.{failed}"),
+    }
+}
+
 /// The summary printed at the end.
 pub fn summary(o: &CampaignOutcome) -> String {
     let c = &o.calibration;
     let g = c.surface_energy.0;
     let steps: f64 = c.trials.iter().map(|t| t.result.particle_steps).sum();
     let busy: f64 = c.trials.iter().map(|t| t.result.wall).sum();
+    let verdict = match &c.tost {
+        Some(t) if t.equivalent => format!("; equivalent to the lab within ±{}° (TOST)", t.margin),
+        Some(t) => format!(
+            "; NOT shown equivalent to the lab within ±{}° (TOST, p = {:.3})",
+            t.margin, t.p
+        ),
+        None => String::new(),
+    };
     format!(
-        "calibrated surface energy {g:.3} J/m² ± {}; verification {:.2}° (SD {:.2}°, {} trials) against the lab's {:.2} ± {:.2}°; {} trials measured, {} arched, {:.0} s wall ({:.2e} particle-steps/s per trial)",
+        "calibrated surface energy {g:.3} J/m² ± {}; verification {:.2}° (SD {:.2}°, {} trials) against the lab's {:.2} ± {:.2}°{verdict}; {} trials measured, {} arched, {:.0} s wall ({:.2e} particle-steps/s per trial)",
         uncertainty(c),
         c.verification.mean,
         c.verification.sd,
@@ -177,6 +213,7 @@ fn table(campaign: &LoadedCampaign, o: &CampaignOutcome) -> String {
          Calibrated surface energy: **{g:.3} J/m² ± {}** (1 σ from the seed scatter through the fit).\n\
          Verification at {g:.3} J/m², fresh seeds: **{:.2} ± {:.2}°** (SD {:.2}°, {} trials); \
          {:+.2}° from the lab mean, {} the lab's 95 % interval.\n\
+         {}\n\
          Wall time {:.0} s.\n",
         f.coef[0],
         f.coef[1],
@@ -202,6 +239,7 @@ fn table(campaign: &LoadedCampaign, o: &CampaignOutcome) -> String {
         } else {
             "outside"
         },
+        equivalence_line(c),
         o.wall
     );
     md
