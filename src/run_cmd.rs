@@ -84,12 +84,20 @@ pub fn run(
     Ok(())
 }
 
-/// `soilbin check SCENE`.
+/// `soilbin check SCENE`: everything checked and the time step, particles and memory derived, no
+/// factory run (a restart's checkpoint is read and matched against the scene).
 pub fn check(scene: &Path) -> Result<(), CliError> {
-    let setup = setup(scene)?;
-    let (ls, built) = (&setup.loaded, &setup.built);
-    let sim = &built.sim;
-    let ts = &sim.model().time_step;
+    let ls = soilbin_scene::load(scene).map_err(CliError::scene)?;
+    let prepared = soilbin_scene::prepare(&ls).map_err(CliError::scene)?;
+    let plan = prepared.plan(&ls).map_err(CliError::scene)?;
+    for w in prepared
+        .warnings
+        .iter()
+        .chain(&soilbin_scene::include_warnings(&ls))
+    {
+        eprintln!("warning: {w}");
+    }
+    let ts = &plan.time_step;
     let s = &ls.scene;
     println!("scene \"{}\" ({}): ok", s.name, ls.path.display());
     if ts.rayleigh_time.is_finite() {
@@ -105,30 +113,31 @@ pub fn check(scene: &Path) -> Result<(), CliError> {
     } else {
         println!("time step {:.4e} s (no particles to derive it from)", ts.dt);
     }
-    let steps = ((s.time.end - sim.time()) / ts.dt).ceil().max(0.0) as u64;
-    let to_come: u64 = sim
-        .factories()
-        .map(|(f, st)| match f.amount {
-            soilbin_dem::Amount::Count(n) => n - st.count,
-            soilbin_dem::Amount::Mass(_) => 0,
-        })
-        .sum();
+    let memory = soilbin_scene::machine::available_memory()
+        .map(|m| format!(" of the {:.1} GB available", m as f64 / 1e9))
+        .unwrap_or_default();
     println!(
-        "particles: {} at t = 0, {} more from factories by count; {} steps to t = {} s",
-        sim.particles().len(),
-        to_come,
-        steps,
-        s.time.end
+        "particles: {} ({} given, {} from factories), about {:.1} MB of engine memory{memory}",
+        plan.particles,
+        plan.particles - plan.from_factories,
+        plan.from_factories,
+        plan.bytes / 1e6
     );
-    println!(
-        "contacts at t = 0: {} particle pairs, {} particle–wall; about {:.0} bytes per particle",
-        sim.contact_count(),
-        sim.wall_contact_count(),
-        sim.bytes_per_particle()
-    );
+    let mut t0 = 0.0;
+    if let Some(from) = &s.start_from {
+        let setup = open_scene(scene).map_err(CliError::scene)?;
+        t0 = setup.built.sim.time();
+        println!(
+            "restarts from {} at t = {t0} s with {} particles",
+            ls.resolve(from).display(),
+            setup.built.sim.particles().len()
+        );
+    }
+    let steps = ((s.time.end - t0) / ts.dt).ceil().max(0.0) as u64;
+    println!("{steps} steps to t = {} s", s.time.end);
     println!(
         "materials {:?}; geometries {:?}",
-        built.material_names, built.geometry_names
+        prepared.material_names, prepared.geometry_names
     );
     println!("log: {}", ls.resolve(&s.output.mcap).display());
     Ok(())

@@ -152,6 +152,69 @@ fn arm_through_a_settled_bed() {
     assert!(rms < 0.02 * peak, "rms {rms} of {peak}");
     assert!(sag < 0.05, "{sag} r/min");
     assert!(residual < 1e-8, "{residual}");
+
+    restart_in_the_soil(&dir, "kinematic");
+    restart_in_the_soil(&dir, "twoway");
+}
+
+/// Issue 17: a run stopped with the claw in the soil and restarted from its checkpoint is the run it
+/// continues. From the settled bed (t = 0.35 s, carrier at 200°) the arm runs straight to 0.40 s
+/// (272°), and again to 0.38 s (243°, the claw 27° into the window) and then from that log's
+/// checkpoint on to 0.40 s. The last checkpoints (particles, contact histories, and the drive's state:
+/// the multibody's poses, velocities, motor and accumulated soil wrench, or the kinematic clock) must
+/// be the same bytes.
+fn restart_in_the_soil(dir: &Path, name: &str) {
+    let base = std::fs::read_to_string(dir.join(format!("{name}.ron"))).unwrap();
+    let end = |text: &str, t: &str| text.replace("end: 0.4507", &format!("end: {t}"));
+    let log = |text: &str, to: &str| text.replace(&format!("{name}.mcap"), to);
+    let straight = log(&end(&base, "0.40"), "straight.mcap");
+    let first = log(&end(&base, "0.38"), "first.mcap");
+    let second =
+        log(&end(&base, "0.40"), "second.mcap").replace("\"settle.mcap\"", "\"first.mcap\"");
+    assert_ne!(straight, base, "the scene's end time was replaced");
+    assert!(
+        second.contains("\"first.mcap\""),
+        "the restart names the first half's log"
+    );
+    for (file, text) in [("straight", straight), ("first", first), ("second", second)] {
+        let scene = dir.join(format!("{name}-{file}.ron"));
+        std::fs::write(&scene, text).unwrap();
+        let out = Command::new(bin())
+            .args(["run", scene.to_str().unwrap(), "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{name}-{file}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let last = |file: &str, topic: &str| {
+        soilbin_log::read_messages(&dir.join(file), &[topic])
+            .unwrap()
+            .messages
+            .pop()
+            .unwrap_or_else(|| panic!("{file}: no {topic}"))
+    };
+    let at_split = field(&last("first.mcap", "/mechanism/state"), &["soil_torque_nm"])[0];
+    assert!(
+        at_split.abs() > 0.01,
+        "{name}: the claw must be loaded by the soil at the split, soil torque {at_split} N·m"
+    );
+    let once = last("straight.mcap", "/checkpoint");
+    let twice = last("second.mcap", "/checkpoint");
+    assert!(
+        (once.time_s - 0.40).abs() < 1e-3,
+        "{name}: a checkpoint at the end, t = {}",
+        once.time_s
+    );
+    assert!(
+        once.data == twice.data,
+        "{name}: the restarted run's last checkpoint differs from the uninterrupted run's ({} vs {} bytes)",
+        once.data.len(),
+        twice.data.len()
+    );
 }
 
 /// A tiny reader for the flat JSON objects of the log (numbers only), so this test needs no JSON crate.

@@ -566,11 +566,22 @@ fn factory_fills_a_box_deterministically() {
     }
     assert_eq!(a.contact_count(), 0);
     assert_eq!(a.wall_contact_count(), 0);
-    // 40 mm cube holds nowhere near 20000 spheres of 3 mm
+    // 20000 spheres of about 3 mm are 4.7 times the 40 mm cube's volume: refused before any is
+    // placed (issue 17)
     match make(11, 20_000) {
+        Err(DemError::Overfull {
+            solid_volume,
+            region_volume,
+            ..
+        }) => assert!(solid_volume > 4.0 * region_volume, "{solid_volume}"),
+        other => panic!("expected an overfull region, got {other:?}"),
+    }
+    // 2500 are 58 % of it, under any random packing's bound, but over what random sequential
+    // insertion places (about 38 %): the factory tries, and says how many fitted
+    match make(11, 2_500) {
         Err(DemError::Insertion { fitted, .. }) => {
-            assert!(fitted > 800 && fitted < 20_000, "fitted {fitted}");
-            let msg = make(11, 20_000).err().unwrap().to_string();
+            assert!(fitted > 800 && fitted < 2_500, "fitted {fitted}");
+            let msg = make(11, 2_500).err().unwrap().to_string();
             assert!(msg.contains(&format!("only {fitted} particles")), "{msg}");
         }
         other => panic!("expected an insertion error, got {other:?}"),

@@ -180,3 +180,72 @@ fn bad_options_are_errors() {
     o.planet_mass = 0.9;
     assert!(msg(o).contains("planet_mass"));
 }
+
+/// Bits of everything the state reports, for an exact comparison.
+fn state_bits(s: &MultibodyState) -> Vec<u64> {
+    let v = |d: DVec3| [d.x, d.y, d.z];
+    let mut x = vec![
+        s.time,
+        s.carrier,
+        s.carrier_speed,
+        s.drive_torque,
+        s.intermediate_rel,
+        s.planet_rel,
+        s.intermediate_rel_speed,
+        s.planet_rel_speed,
+        s.arm_angle,
+    ];
+    for d in [s.b, s.tip, s.arm_velocity.0, s.arm_velocity.1] {
+        x.extend(v(d));
+    }
+    x.iter().map(|f| f.to_bits()).collect()
+}
+
+/// A snapshot taken half-way and restored into a mechanism built afresh continues bit for bit as the
+/// uninterrupted one, under a load that changes every step; one built otherwise is refused, saying
+/// what differs.
+#[test]
+fn a_snapshot_continues_bit_for_bit() {
+    let ks = solver();
+    let opts = MultibodyOptions::new(1e-4, 3.9, 240.0 * TAU / 60.0);
+    let load = |k: usize| ArmLoad {
+        force: DVec3::new(-20.0 - (k as f64 * 0.01).sin() * 5.0, 8.0, 0.0),
+        torque_about_b: DVec3::new(0.0, 0.0, 0.3 * (k as f64 * 0.003).cos()),
+    };
+    let mut straight = MultibodyMechanism::new(ks.clone(), opts).unwrap();
+    for k in 0..400 {
+        straight.set_arm_load(load(k));
+        straight.advance();
+    }
+    let bytes = straight.snapshot().unwrap();
+    assert!(bytes.len() > 100, "{} bytes", bytes.len());
+    let mut restarted = MultibodyMechanism::new(ks.clone(), opts).unwrap();
+    assert_ne!(
+        state_bits(&restarted.state()),
+        state_bits(&straight.state())
+    );
+    restarted.restore(&bytes).unwrap();
+    assert_eq!(
+        state_bits(&restarted.state()),
+        state_bits(&straight.state())
+    );
+    for k in 400..800 {
+        straight.set_arm_load(load(k));
+        straight.advance();
+        restarted.set_arm_load(load(k));
+        restarted.advance();
+    }
+    assert_eq!(
+        state_bits(&restarted.state()),
+        state_bits(&straight.state()),
+        "the restored mechanism drifts from the uninterrupted one"
+    );
+    assert_eq!(restarted.snapshot().unwrap(), straight.snapshot().unwrap());
+
+    let mut faster = opts;
+    faster.drive.speed *= 2.0;
+    let mut other = MultibodyMechanism::new(ks, faster).unwrap();
+    let e = other.restore(&bytes).unwrap_err().to_string();
+    assert!(e.contains("drive speed (rad/s)"), "{e}");
+    assert!(other.restore(b"not a snapshot").is_err());
+}

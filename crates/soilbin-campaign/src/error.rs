@@ -23,6 +23,9 @@ pub enum SetupError {
     /// The mechanism's multibody cannot be built.
     #[error("the mechanism's multibody model: {0}")]
     Multibody(CosimError),
+    /// The `start_from` checkpoint's drive state does not fit the scene's mechanism.
+    #[error("start_from: {0}")]
+    Restore(soilbin_cosim::DriveError),
     /// The log cannot be created.
     #[error(transparent)]
     Log(#[from] LogError),

@@ -16,7 +16,7 @@ use crate::error::SetupError;
 use crate::info::run_info;
 use crate::plots::soil_resistance_plots;
 use crate::sink::McapSink;
-use soilbin_cosim::{Progress, Run, RunError, RunReport, StopFlag};
+use soilbin_cosim::{DriveState, Progress, Run, RunError, RunReport, RunState, StopFlag};
 use soilbin_dem::Simulation;
 use soilbin_log::checkpoint::{self, Names};
 use soilbin_log::{GeometryMesh, PlotError};
@@ -31,6 +31,9 @@ pub struct SceneSetup {
     pub built: Built,
     /// Warnings to show (dropped degenerate triangles, a damaged checkpoint log read up to its damage).
     pub warnings: Vec<String>,
+    /// The drive's state from the `start_from` checkpoint, applied to the drive when the run is
+    /// made (`None`: the mechanism starts at its start angle when this run starts).
+    pub drive_state: Option<DriveState>,
 }
 
 /// Reads, checks and builds a scene, and restores the last checkpoint of its `start_from` log.
@@ -39,19 +42,26 @@ pub fn open_scene(path: &Path) -> Result<SceneSetup, SceneError> {
     let mut built = soilbin_scene::build(&loaded)?;
     let mut warnings = std::mem::take(&mut built.warnings);
     warnings.extend(soilbin_scene::include_warnings(&loaded));
+    let mut drive_state = None;
     if let Some(from) = &loaded.scene.start_from {
-        if let Some(w) = restore(&loaded, from, &mut built.sim)? {
-            warnings.push(w);
+        let (warning, drive) = restore(&loaded, from, &mut built.sim)?;
+        warnings.extend(warning);
+        match (&mut built.mechanism, drive) {
+            // a mechanism without a state (a settled bed) starts at its start angle now
+            (Some(m), None) => m.arm.start_time = built.sim.time(),
+            (None, Some(d)) => warnings.push(format!(
+                "start_from: the checkpoint holds {}; the scene has no mechanism, so it is not used",
+                d.kind()
+            )),
+            (_, d) => drive_state = d,
         }
-        // a mechanism starts at its start angle when this run starts
-        if let Some(m) = &mut built.mechanism {
-            m.arm.start_time = built.sim.time();
-        }
+        soilbin_scene::check_probes(&loaded, &built.sim)?;
     }
     Ok(SceneSetup {
         loaded,
         built,
         warnings,
+        drive_state,
     })
 }
 
@@ -79,12 +89,12 @@ pub fn checkpoint_names(scene: &Scene) -> Names {
 }
 
 /// Continues `sim` from the last checkpoint in log `from` (relative to the scene's folder); returns
-/// a warning when the log is damaged and an earlier checkpoint is used.
+/// a warning when the log is damaged and an earlier checkpoint is used, and the drive's state.
 fn restore(
     ls: &LoadedScene,
     from: &str,
     sim: &mut Simulation,
-) -> Result<Option<String>, SceneError> {
+) -> Result<(Option<String>, Option<DriveState>), SceneError> {
     let at =
         |msg: String| SceneError::at(&ls.path, &ls.text, &[Seg::Key("start_from".into())], msg);
     let path = ls.resolve(from);
@@ -100,8 +110,15 @@ fn restore(
             path.display()
         ))
     })?;
-    let state: soilbin_dem::SimState = checkpoint::decode(&last.data, &checkpoint_names(&ls.scene))
-        .map_err(|e| at(format!("{}: {e}", path.display())))?;
+    let names = checkpoint_names(&ls.scene);
+    let decoded = match checkpoint::version_of(&last.data) {
+        // written before the drive's state was kept: the engine's alone
+        Ok(3) => checkpoint::decode_version(&last.data, &names, 3)
+            .map(|sim| RunState { sim, drive: None }),
+        _ => checkpoint::decode::<RunState>(&last.data, &names),
+    };
+    let RunState { sim: state, drive } =
+        decoded.map_err(|e| at(format!("{}: {e}", path.display())))?;
     if state.time >= ls.scene.time.end {
         return Err(SceneError::at(
             &ls.path,
@@ -114,7 +131,7 @@ fn restore(
         ));
     }
     sim.restore(state).map_err(|e| at(e.to_string()))?;
-    Ok(warning)
+    Ok((warning, drive))
 }
 
 /// The scene's geometry as drawn in the log: the shape the file describes, placed as the wall is.
@@ -172,7 +189,12 @@ pub struct Outcome {
 impl SceneRun {
     /// Prepares the run: the end time, the log with its metadata, what drives the arm.
     pub fn new(setup: SceneSetup, options: &RunOptions) -> Result<SceneRun, SetupError> {
-        let SceneSetup { loaded, built, .. } = setup;
+        let SceneSetup {
+            loaded,
+            built,
+            drive_state,
+            ..
+        } = setup;
         let mut scene = loaded.scene.clone();
         if let Some(e) = options.end {
             if !(e.is_finite() && e > built.sim.time()) {
@@ -187,10 +209,13 @@ impl SceneRun {
             .out
             .clone()
             .unwrap_or_else(|| loaded.resolve(&scene.output.mcap));
-        let drive = match &built.mechanism {
+        let mut drive = match &built.mechanism {
             Some(m) => m.drive().map_err(SetupError::Multibody)?,
             None => Box::new(soilbin_cosim::NoArm),
         };
+        if let Some(d) = &drive_state {
+            drive.restore(d).map_err(SetupError::Restore)?;
+        }
         let info = run_info(&scene, &loaded.expanded, &loaded.path);
         let meshes = scene_meshes(&scene, &built.sim);
         let sink = McapSink::create(&log, &info, checkpoint_names(&scene), meshes)?;

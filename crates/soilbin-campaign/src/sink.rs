@@ -2,7 +2,9 @@
 //! checkpoint is encoded with the scene's names, and the one conversion from a mechanism sample to a
 //! `/mechanism/state` record lives here, shared by scene runs and the mechanism alone.
 
-use soilbin_cosim::{DiagnosticsSample, ProbeSample, Sink, SinkError, SoilResistance};
+use soilbin_cosim::{
+    DiagnosticsSample, DriveState, ProbeSample, RunStateRef, Sink, SinkError, SoilResistance,
+};
 use soilbin_dem::{Particles, Simulation, Wall, Wrench};
 use soilbin_log::checkpoint::{self, Names};
 use soilbin_log::{
@@ -183,8 +185,16 @@ impl Sink for McapSink {
         self.log.pose(time, &wall.name, placement).map_err(sink)
     }
 
-    fn checkpoint(&mut self, sim: &Simulation) -> Result<(), SinkError> {
-        let bytes = checkpoint::encode(&self.names, &sim.state()).map_err(SinkError::new)?;
+    fn checkpoint(
+        &mut self,
+        sim: &Simulation,
+        drive: Option<&DriveState>,
+    ) -> Result<(), SinkError> {
+        let state = RunStateRef {
+            sim: &sim.state(),
+            drive,
+        };
+        let bytes = checkpoint::encode(&self.names, &state).map_err(SinkError::new)?;
         self.log.checkpoint(sim.time(), &bytes).map_err(sink)
     }
 

@@ -19,6 +19,7 @@ use crate::error::CosimError;
 use crate::frame::MechanismFrame;
 use crate::frame::SoilResistance;
 use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
 use soilbin_dem::{Pose, Simulation, WallId, Wrench};
 use soilbin_mech::{ArmLoad, MultibodyMechanism, MultibodyState};
 
@@ -29,6 +30,30 @@ pub trait RigidSide {
     fn wall_state(&self) -> (Pose, DVec3, DVec3);
     /// Advances by `dt` under the particles' mean `wrench` over it (world frame).
     fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), CosimError>;
+}
+
+/// What the exchange carries from one DEM step to the next: the wrenches summed since the last
+/// exchange, the interval's end poses, where in it the DEM stands, and the impulse handed over.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CouplingState {
+    /// DEM steps between two exchanges.
+    pub every: u32,
+    /// Wrenches summed since the last exchange.
+    pub pending: u32,
+    /// Their force sum (N).
+    pub sum_force: DVec3,
+    /// Their torque sum about `point` (N·m).
+    pub sum_torque: DVec3,
+    /// The point the torques are taken about (m).
+    pub point: DVec3,
+    /// The wall's state at the start of the interval: pose, velocity, angular velocity.
+    pub from: (Pose, DVec3, DVec3),
+    /// The wall's state at its end.
+    pub to: (Pose, DVec3, DVec3),
+    /// DEM steps taken in the interval.
+    pub substep: u32,
+    /// Impulse handed to the body so far: force·time (N·s), torque·time about the origin (N·m·s).
+    pub impulse: (DVec3, DVec3),
 }
 
 /// The exchange between the DEM and a [`RigidSide`] body.
@@ -73,6 +98,40 @@ impl<B: RigidSide> Coupling<B> {
     /// The exchange interval (DEM steps).
     pub fn every(&self) -> u32 {
         self.every
+    }
+
+    /// The exchange's own state (the body's is its own), for a checkpoint.
+    pub fn state(&self) -> CouplingState {
+        CouplingState {
+            every: self.every,
+            pending: self.pending,
+            sum_force: self.sum_force,
+            sum_torque: self.sum_torque,
+            point: self.point,
+            from: self.from,
+            to: self.to,
+            substep: self.substep,
+            impulse: self.impulse,
+        }
+    }
+
+    /// Continues from a checkpoint's exchange state; refused when its interval is not this one's.
+    pub fn restore(&mut self, s: CouplingState) -> Result<(), CosimError> {
+        if s.every != self.every {
+            return Err(CosimError::IntervalMismatch {
+                checkpoint: s.every,
+                scene: self.every,
+            });
+        }
+        self.pending = s.pending;
+        self.sum_force = s.sum_force;
+        self.sum_torque = s.sum_torque;
+        self.point = s.point;
+        self.from = s.from;
+        self.to = s.to;
+        self.substep = s.substep;
+        self.impulse = s.impulse;
+        Ok(())
     }
 
     /// The impulse handed to the body so far: force·time (N·s) and torque·time about the origin

@@ -8,6 +8,7 @@
 //! mechanism's axes and a [`MechanismSample`] with the kineto-static loads under it.
 
 use crate::arm::KinematicArm;
+use crate::checkpoint::DriveState;
 use crate::coupling::{Coupling, TwoWayArm};
 use crate::error::DriveError;
 use crate::frame::SoilResistance;
@@ -26,6 +27,25 @@ pub trait ArmDrive: Send {
     fn is_two_way(&self) -> bool {
         false
     }
+    /// The drive's own state for a checkpoint (`None`: it has none).
+    fn save(&self) -> Result<Option<DriveState>, DriveError> {
+        Ok(None)
+    }
+    /// Continues from a checkpoint's drive state.
+    fn restore(&mut self, state: &DriveState) -> Result<(), DriveError> {
+        Err(DriveError::Mismatch(format!(
+            "the checkpoint holds {}, the scene has no mechanism",
+            state.kind()
+        )))
+    }
+}
+
+/// A drive state of the wrong kind for the scene's drive.
+fn wrong_kind(state: &DriveState, scene: &str) -> DriveError {
+    DriveError::Mismatch(format!(
+        "the checkpoint holds {}, the scene drives the arm with {scene}",
+        state.kind()
+    ))
 }
 
 /// No mechanism: a particle-only run.
@@ -75,6 +95,39 @@ impl ArmDrive for KinematicDrive {
         );
         Some((r, s))
     }
+
+    fn save(&self) -> Result<Option<DriveState>, DriveError> {
+        Ok(Some(DriveState::Kinematic {
+            start_time: self.arm.start_time,
+            start_angle: self.arm.start_angle,
+            omega: self.arm.omega,
+        }))
+    }
+
+    fn restore(&mut self, state: &DriveState) -> Result<(), DriveError> {
+        let DriveState::Kinematic {
+            start_time,
+            start_angle,
+            omega,
+        } = *state
+        else {
+            return Err(wrong_kind(state, "the kinematics"));
+        };
+        let a = &mut self.arm;
+        if start_angle.to_bits() != a.start_angle.to_bits() || omega.to_bits() != a.omega.to_bits()
+        {
+            return Err(DriveError::Mismatch(format!(
+                "the checkpoint's arm starts at {:.6} deg and turns at {:.6} rad/s, the scene's at \
+                 {:.6} deg and {:.6} rad/s",
+                start_angle.to_degrees(),
+                omega,
+                a.start_angle.to_degrees(),
+                a.omega
+            )));
+        }
+        a.start_time = start_time;
+        Ok(())
+    }
 }
 
 /// The arm on the rapier multibody: the particles' wrench loads it, its pose moves the arm's wall.
@@ -107,5 +160,26 @@ impl ArmDrive for TwoWayDrive {
 
     fn is_two_way(&self) -> bool {
         true
+    }
+
+    fn save(&self) -> Result<Option<DriveState>, DriveError> {
+        Ok(Some(DriveState::TwoWay {
+            multibody: self.coupling.body.multibody.snapshot()?,
+            coupling: Box::new(self.coupling.state()),
+        }))
+    }
+
+    fn restore(&mut self, state: &DriveState) -> Result<(), DriveError> {
+        let DriveState::TwoWay {
+            multibody,
+            coupling,
+        } = state
+        else {
+            return Err(wrong_kind(state, "the two-way coupled multibody"));
+        };
+        self.coupling.body.multibody.restore(multibody)?;
+        self.coupling
+            .restore(**coupling)
+            .map_err(DriveError::Coupling)
     }
 }

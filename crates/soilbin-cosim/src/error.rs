@@ -19,6 +19,14 @@ pub enum CosimError {
     /// An exchange interval of zero steps.
     #[error("the exchange interval must be at least one DEM step")]
     ZeroInterval,
+    /// A checkpoint's exchange interval is not the scene's.
+    #[error("the checkpoint exchanges every {checkpoint} DEM steps, the scene every {scene}")]
+    IntervalMismatch {
+        /// The checkpoint's interval (DEM steps).
+        checkpoint: u32,
+        /// The scene's (DEM steps).
+        scene: u32,
+    },
     /// The multibody's step is not the exchange interval.
     #[error("the multibody steps {own} s but the exchange interval is {interval} s")]
     StepMismatch {
@@ -61,6 +69,12 @@ pub enum DriveError {
     /// The two-way coupling failed.
     #[error("the mechanism coupling failed: {0}")]
     Coupling(CosimError),
+    /// The multibody's state could not be saved or restored.
+    #[error("the mechanism's state: {0}")]
+    Snapshot(#[from] soilbin_mech::SnapshotError),
+    /// A checkpoint's drive state does not fit the scene's drive.
+    #[error("the checkpoint's mechanism does not fit the scene: {0}")]
+    Mismatch(String),
 }
 
 /// A sink that could not take a record (a full disc, a closed pipe); its own error inside.

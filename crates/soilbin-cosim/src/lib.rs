@@ -37,6 +37,7 @@
 #![warn(missing_docs)]
 
 pub mod arm;
+pub mod checkpoint;
 pub mod coupling;
 pub mod drive;
 pub mod error;
@@ -47,6 +48,7 @@ pub mod sink;
 pub mod trial;
 
 pub use arm::{ArmState, KinematicArm};
+pub use checkpoint::{DriveState, RunState, RunStateRef};
 pub use drive::{ArmDrive, KinematicDrive, NoArm, TwoWayDrive};
 pub use error::{CosimError, DriveError, RunError, SinkError};
 pub use frame::{MechanismFrame, SoilResistance};

@@ -373,7 +373,7 @@ impl<S: Sink> Run<S> {
         }
         // the last step's checkpoint is the final one, written by `finish`
         if self.due.checkpoint.due(t, eps) && !self.is_done() {
-            let r = self.timed(|r| r.sink.checkpoint(&r.sim));
+            let r = self.timed(|r| r.write_checkpoint());
             self.fail_on(r)?;
             self.due.checkpoint.passed(t, eps);
         }
@@ -401,7 +401,7 @@ impl<S: Sink> Run<S> {
             result = self.timed(|r| {
                 r.record_series()?;
                 r.record_frame()?;
-                r.sink.checkpoint(&r.sim)
+                r.write_checkpoint()
             });
         }
         if result.is_ok() && !self.sink_failed && self.touched {
@@ -466,6 +466,13 @@ impl<S: Sink> Run<S> {
             }
         }
         Ok(())
+    }
+
+    /// A checkpoint: the engine's state and the drive's (a drive that cannot save its state fails
+    /// the checkpoint as a sink would).
+    fn write_checkpoint(&mut self) -> Result<(), SinkError> {
+        let drive = self.drive.save().map_err(SinkError::new)?;
+        self.sink.checkpoint(&self.sim, drive.as_ref())
     }
 
     /// The particle frame and every wall's pose.

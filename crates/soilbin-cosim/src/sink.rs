@@ -4,6 +4,7 @@
 //!
 //! Every method has a default that ignores the record, so a sink implements only what it needs.
 
+use crate::checkpoint::{DriveState, RunState};
 use crate::error::SinkError;
 use crate::frame::SoilResistance;
 use glam::DVec3;
@@ -98,8 +99,13 @@ pub trait Sink {
     fn wall_pose(&mut self, _time: f64, _wall: &Wall) -> Result<(), SinkError> {
         Ok(())
     }
-    /// A checkpoint of the whole state (the sink encodes it: `sim.state()`).
-    fn checkpoint(&mut self, _sim: &Simulation) -> Result<(), SinkError> {
+    /// A checkpoint of the whole state: the sink encodes it, as a [`crate::RunStateRef`] of `sim.state()`
+    /// and the drive's state.
+    fn checkpoint(
+        &mut self,
+        _sim: &Simulation,
+        _drive: Option<&DriveState>,
+    ) -> Result<(), SinkError> {
         Ok(())
     }
     /// A named summary at the end (peaks, a trial's result), as text entries.
@@ -128,6 +134,8 @@ pub struct MemorySink {
     pub frames: Vec<f64>,
     /// Times of the checkpoints.
     pub checkpoints: Vec<f64>,
+    /// The last checkpoint's state.
+    pub last_state: Option<RunState>,
     /// Summaries by name.
     pub summaries: BTreeMap<String, BTreeMap<String, String>>,
 }
@@ -153,8 +161,16 @@ impl Sink for MemorySink {
         self.frames.push(time);
         Ok(())
     }
-    fn checkpoint(&mut self, sim: &Simulation) -> Result<(), SinkError> {
+    fn checkpoint(
+        &mut self,
+        sim: &Simulation,
+        drive: Option<&DriveState>,
+    ) -> Result<(), SinkError> {
         self.checkpoints.push(sim.time());
+        self.last_state = Some(RunState {
+            sim: sim.state(),
+            drive: drive.cloned(),
+        });
         Ok(())
     }
     fn summary(&mut self, name: &str, entries: &BTreeMap<String, String>) -> Result<(), SinkError> {

@@ -42,6 +42,30 @@ pub enum DemError {
     },
     /// The run went unstable; the state is left as it was when detected.
     Unstable(Instability),
+    /// The simulation would need more memory than the machine has.
+    Resources {
+        /// Particles it would hold.
+        particles: u64,
+        /// Engine memory they need (B).
+        bytes_needed: f64,
+        /// Memory available (B).
+        bytes_available: u64,
+        /// The planning figure per particle (B).
+        bytes_per_particle: u64,
+    },
+    /// A factory that inserts at once asks for more solid than its region can hold.
+    Overfull {
+        /// The factory's name.
+        factory: String,
+        /// What was asked for, with its unit.
+        requested: String,
+        /// The solid volume asked for (m³).
+        solid_volume: f64,
+        /// The region's volume (m³).
+        region_volume: f64,
+        /// The most a region is let hold (a fraction of its volume).
+        max_fraction: f64,
+    },
     /// A particle factory could not place what it was asked for.
     Insertion {
         /// The factory's name.
@@ -185,6 +209,34 @@ impl fmt::Display for DemError {
                 write!(f, "time step {step:e} s refused: {reason}")
             }
             DemError::Unstable(i) => write!(f, "{i}"),
+            DemError::Resources {
+                particles,
+                bytes_needed,
+                bytes_available,
+                bytes_per_particle,
+            } => write!(
+                f,
+                "the scene would hold {particles} particles, about {:.1} GB of engine memory \
+                 ({} B a particle); this machine has {:.1} GB available: lower the count or the mass",
+                bytes_needed / 1e9,
+                bytes_per_particle,
+                *bytes_available as f64 / 1e9
+            ),
+            DemError::Overfull {
+                factory,
+                requested,
+                solid_volume,
+                region_volume,
+                max_fraction,
+            } => write!(
+                f,
+                "factory '{factory}' asks for {requested} at once, {solid_volume:.4e} m³ of solid, \
+                 {:.0}% of its region's {region_volume:.4e} m³; random insertion fills at most \
+                 about 38% and no random packing passes {:.0}%: enlarge the region, insert at a \
+                 rate, or ask for less",
+                100.0 * solid_volume / region_volume,
+                100.0 * max_fraction
+            ),
             DemError::Insertion {
                 factory,
                 requested,

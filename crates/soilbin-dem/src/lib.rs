@@ -55,10 +55,15 @@ pub use contact::{
 };
 pub use contact::{PairParams, PairTable};
 pub use error::{DemError, DemResult, Instability, InstabilityCause, ParameterError};
-pub use factory::{Amount, Factory, FactoryState, RadiusDistribution, Region, Rng, Schedule};
+pub use factory::{
+    Amount, Factory, FactoryState, RadiusDistribution, Region, Rng, Schedule, MAX_INSERTED_FRACTION,
+};
 pub use material::{Interaction, Material, MaterialId, MaterialSet};
 pub use particles::{ParticleSpec, Particles};
-pub use sim::{Diagnostics, Model, SimState, Simulation, SimulationBuilder, StageTimes, WallState};
+pub use sim::{
+    BuildPlan, Diagnostics, Model, SimState, Simulation, SimulationBuilder, StageTimes, WallState,
+    PLANNED_BYTES_PER_PARTICLE,
+};
 pub use timestep::{TimeStep, TimeStepInfo};
 pub use wall::{
     BoxInner, Cylinder, Disc, Funnel, Location, MeshReport, Motion, Plane, Pose, PrescribedMotion,

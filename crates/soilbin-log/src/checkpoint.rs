@@ -21,8 +21,9 @@ use serde::{Deserialize, Serialize};
 
 /// Leading bytes of every checkpoint payload.
 pub const MAGIC: &[u8; 8] = b"SBCKPT\0\0";
-/// Layout version; bumped when the layout changes.
-pub const VERSION: u32 = 3;
+/// Layout version; bumped when the layout changes. Version 4 carries the run's state (the engine's
+/// and the drive's), version 3 the engine's alone; both are read ([`version_of`], [`decode_version`]).
+pub const VERSION: u32 = 4;
 /// Message encoding of `/checkpoint` (the payload's own header carries its version).
 pub const ENCODING: &str = "soilbin.checkpoint";
 
@@ -102,33 +103,57 @@ pub fn encode<T: Serialize>(names: &Names, state: &T) -> Result<Vec<u8>, Checkpo
     Ok(out)
 }
 
+/// The layout version of a payload.
+pub fn version_of(bytes: &[u8]) -> Result<u32, CheckpointError> {
+    if bytes.len() < 12 || &bytes[..8] != MAGIC {
+        return Err(CheckpointError::NotACheckpoint);
+    }
+    Ok(u32::from_le_bytes([
+        bytes[8], bytes[9], bytes[10], bytes[11],
+    ]))
+}
+
 /// Decodes a payload without checking its names.
 pub fn decode_unchecked<T: DeserializeOwned>(
     bytes: &[u8],
 ) -> Result<Checkpoint<T>, CheckpointError> {
-    if bytes.len() < 12 || &bytes[..8] != MAGIC {
-        return Err(CheckpointError::NotACheckpoint);
-    }
-    let found = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-    if found != VERSION {
+    decode_unchecked_version(bytes, VERSION)
+}
+
+fn decode_unchecked_version<T: DeserializeOwned>(
+    bytes: &[u8],
+    version: u32,
+) -> Result<Checkpoint<T>, CheckpointError> {
+    let found = version_of(bytes)?;
+    if found != version {
         return Err(CheckpointError::Version {
             found,
-            expected: VERSION,
+            expected: version,
         });
     }
     bincode::deserialize(&bytes[12..]).map_err(|e| CheckpointError::Decode(e.to_string()))
 }
 
-/// Decodes a payload and checks it against the scene's `names`: the same materials, interaction
-/// pairs, geometries and factories, or the differences in words.
-pub fn decode<T: DeserializeOwned>(bytes: &[u8], names: &Names) -> Result<T, CheckpointError> {
-    let c = decode_unchecked::<T>(bytes)?;
+/// Decodes a payload of an earlier layout `version` (its state type `T` is the caller's to know)
+/// and checks its names.
+pub fn decode_version<T: DeserializeOwned>(
+    bytes: &[u8],
+    names: &Names,
+    version: u32,
+) -> Result<T, CheckpointError> {
+    let c = decode_unchecked_version::<T>(bytes, version)?;
     let diffs = c.names.differences(names);
     if diffs.is_empty() {
         Ok(c.state)
     } else {
         Err(CheckpointError::Mismatch(diffs))
     }
+}
+
+/// Decodes a payload and checks it against the scene's `names`: the same materials, interaction
+/// pairs, geometries and factories, or the differences in words.
+pub fn decode<T: DeserializeOwned>(bytes: &[u8], names: &Names) -> Result<T, CheckpointError> {
+    decode_version(bytes, names, VERSION)
 }
 
 #[cfg(test)]
@@ -149,6 +174,8 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("layout version 2"));
+        assert_eq!(version_of(&bytes).unwrap(), 2);
+        assert_eq!(decode_version::<u64>(&bytes, &names, 2).unwrap(), 7);
         let short = encode(&names, &7u64).unwrap();
         assert!(matches!(
             decode::<(u64, u64)>(&short, &names),

@@ -42,7 +42,9 @@ pub mod train;
 pub use arm::{mass_properties, MassProperties, ParametricArm};
 pub use error::{MechError, MechResult};
 pub use kinetostatics::{KinetoStatics, Loads, MassModel, SoilLoad};
-pub use multibody::{ArmLoad, Drive, MultibodyMechanism, MultibodyOptions, MultibodyState};
+pub use multibody::{
+    ArmLoad, Drive, MultibodyMechanism, MultibodyOptions, MultibodyState, SnapshotError,
+};
 pub use pitch::{closure_center_distance, closure_residual, PitchCurve};
 pub use revolution::{revolution, Revolution, RevolutionSummary};
 pub use sample::MechanismSample;

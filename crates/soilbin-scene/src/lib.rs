@@ -27,10 +27,12 @@
 
 #![warn(missing_docs)]
 
+pub mod brackets;
 pub mod build;
 pub mod draw;
 pub mod error;
 pub mod load;
+pub mod machine;
 pub mod mechanism;
 pub mod parse;
 pub mod paths;
@@ -38,7 +40,7 @@ pub mod schema;
 pub mod stl;
 pub mod values;
 
-pub use build::{build, Built, SceneMechanism, TwoWaySetup, RPM};
+pub use build::{build, check_probes, prepare, Built, Prepared, SceneMechanism, TwoWaySetup, RPM};
 pub use error::{locate, SceneError, Seg};
 pub use load::{include_warnings, load, LoadedScene};
 pub use mechanism::{load_mechanism, mechanism_model, LoadedMechanism, MechanismModel};

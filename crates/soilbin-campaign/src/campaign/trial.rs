@@ -69,11 +69,13 @@ pub fn segments(tdir: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
-/// The last segment holding an intact checkpoint, and that checkpoint's time.
-fn last_checkpoint(segs: &[PathBuf]) -> Option<(usize, f64)> {
+/// The last segment holding an intact checkpoint, that checkpoint's time and its layout version.
+fn last_checkpoint(segs: &[PathBuf]) -> Option<(usize, f64, u32)> {
     segs.iter().enumerate().rev().find_map(|(k, s)| {
         let read = soilbin_log::read_messages(s, &["/checkpoint"]).ok()?;
-        read.messages.last().map(|m| (k, m.time_s))
+        let m = read.messages.last()?;
+        let version = soilbin_log::checkpoint::version_of(&m.data).ok()?;
+        Some((k, m.time_s, version))
     })
 }
 
@@ -156,7 +158,7 @@ fn prepare(tdir: &Path) -> Result<(PathBuf, Option<usize>), PlanError> {
     let segs = segments(tdir);
     let scene_path = tdir.join("scene.ron");
     let io = |path: PathBuf| move |source| PlanError::Io { path, source };
-    let Some((k, t_c)) = last_checkpoint(&segs) else {
+    let Some((k, t_c, version)) = last_checkpoint(&segs) else {
         for s in &segs {
             std::fs::remove_file(s).map_err(io(s.clone()))?;
         }
@@ -165,20 +167,14 @@ fn prepare(tdir: &Path) -> Result<(PathBuf, Option<usize>), PlanError> {
     let ls = soilbin_scene::load(&scene_path)
         .map_err(|e| PlanError::Trial(tdir.display().to_string(), Box::new(e)))?;
     let mut scene = ls.scene.clone();
-    if let Some(m) = &mut scene.mechanism {
-        if m.coupling == soilbin_scene::schema::CouplingDef::TwoWay {
-            // the multibody's state is not in the checkpoint yet: start the trial over
-            for s in &segs {
-                std::fs::remove_file(s).map_err(io(s.clone()))?;
-            }
-            return Ok((scene_path, None));
+    // the checkpoint carries the drive's state (the kinematic clock, the multibody): the
+    // continuation turns the carrier on from where it was; one written before drive states were
+    // kept cannot, so a trial with a mechanism starts over from it
+    if scene.mechanism.is_some() && version != soilbin_log::checkpoint::VERSION {
+        for s in &segs {
+            std::fs::remove_file(s).map_err(io(s.clone()))?;
         }
-        // the carrier turns on from where it was at the checkpoint
-        let t0 = soilbin_log::read_messages(&segs[0], &[])
-            .ok()
-            .and_then(|r| r.messages.first().map(|m| m.time_s))
-            .unwrap_or(0.0);
-        m.start_angle_deg += m.speed_rpm * 6.0 * (t_c - t0);
+        return Ok((scene_path, None));
     }
     for s in &segs[k + 1..] {
         std::fs::remove_file(s).map_err(io(s.clone()))?;

@@ -30,6 +30,12 @@ pub enum Amount {
     Mass(f64),
 }
 
+/// The solid fraction beyond which an all-at-once factory is refused before it runs: random close
+/// packing of equal spheres, φ ≈ 0.64 (Scott & Kilgour 1969). Random sequential insertion, which a
+/// factory does, jams well below it, near φ ≈ 0.38 (Torquato, Uche & Stillinger 2006), so a request
+/// refused here could never be placed; one between the two is tried and may still run out of room.
+pub const MAX_INSERTED_FRACTION: f64 = 0.64;
+
 /// When a factory inserts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Schedule {
@@ -139,6 +145,29 @@ impl Factory {
         }
         if self.attempts == 0 {
             return bad("attempts", 0.0, "must be at least 1");
+        }
+        Ok(())
+    }
+
+    /// Refuses, before anything is placed, an all-at-once request for more solid than
+    /// [`MAX_INSERTED_FRACTION`] of the region; `density` is the material's (kg/m³).
+    pub fn check_room(&self, density: f64) -> DemResult<()> {
+        if !matches!(self.schedule, Schedule::AtOnce { .. }) {
+            return Ok(());
+        }
+        let solid_volume = match self.amount {
+            Amount::Count(n) => n as f64 * self.radius.mean_volume(),
+            Amount::Mass(kg) => kg / density,
+        };
+        let region_volume = self.region.volume();
+        if solid_volume > MAX_INSERTED_FRACTION * region_volume {
+            return Err(DemError::Overfull {
+                factory: self.name.clone(),
+                requested: self.requested(),
+                solid_volume,
+                region_volume,
+                max_fraction: MAX_INSERTED_FRACTION,
+            });
         }
         Ok(())
     }

@@ -110,6 +110,17 @@ impl Region {
         }
     }
 
+    /// The region's volume (m³).
+    pub fn volume(&self) -> f64 {
+        match *self {
+            Region::Box { min, max } => {
+                let d = max - min;
+                d.x * d.y * d.z
+            }
+            Region::Cylinder { radius, height, .. } => PI * radius * radius * height,
+        }
+    }
+
     pub(crate) fn bounds(&self) -> (DVec3, DVec3) {
         match *self {
             Region::Box { min, max } => (min, max),
@@ -138,8 +149,20 @@ impl Region {
         };
         match *self {
             Region::Box { min, max } => {
-                if !(min.is_finite() && max.is_finite() && max.cmpgt(min).all()) {
-                    return bad("box", f64::NAN, "max must exceed min on every axis (m)");
+                if !(min.is_finite() && max.is_finite()) {
+                    return bad("box", f64::NAN, "the corners must be finite (m)");
+                }
+                let extent = max - min;
+                if let Some(k) = (0..3).find(|&k| extent[k] <= 0.0) {
+                    let axis = ["x", "y", "z"][k];
+                    return bad(
+                        &format!("box {axis} extent (max − min)"),
+                        extent[k],
+                        &format!(
+                            "max must exceed min on every axis (m); on {axis} min is {} and max {}",
+                            min[k], max[k]
+                        ),
+                    );
                 }
             }
             Region::Cylinder {
@@ -195,6 +218,28 @@ pub enum RadiusDistribution {
 }
 
 impl RadiusDistribution {
+    /// The mean volume of one sphere drawn from the distribution (m³): (4/3)π E[r³], by number.
+    pub fn mean_volume(&self) -> f64 {
+        let cube = match self {
+            RadiusDistribution::Fixed(r) => r.powi(3),
+            RadiusDistribution::Uniform { min, max } if max > min => {
+                (max.powi(4) - min.powi(4)) / (4.0 * (max - min))
+            }
+            RadiusDistribution::Uniform { min, .. } => min.powi(3),
+            // the truncation moves E[r³] little for the narrow distributions of soil; the untruncated
+            // moments are an upper bound of the count's error
+            RadiusDistribution::TruncatedNormal { mean, std_dev, .. } => {
+                mean.powi(3) + 3.0 * mean * std_dev * std_dev
+            }
+            RadiusDistribution::MassFractions(t) => {
+                // classes by number ∝ fraction / r³: E[r³] = Σ f / Σ (f / r³)
+                let n: f64 = t.iter().map(|c| c.1 / c.0.powi(3)).sum();
+                t.iter().map(|c| c.1).sum::<f64>() / n.max(1e-300)
+            }
+        };
+        4.0 / 3.0 * PI * cube
+    }
+
     /// Smallest and largest radius it can produce (m).
     pub fn range(&self) -> (f64, f64) {
         match self {

@@ -27,6 +27,26 @@ pub struct SimulationBuilder {
     particles: Vec<ParticleSpec>,
     walls: Vec<Wall>,
     factories: Vec<Factory>,
+    memory_limit: Option<u64>,
+    insert_at_start: bool,
+}
+
+/// Engine memory a particle takes, lists and buffers included, for planning (B): the reference bed
+/// measures about 1,500 (`benches/reference_bed.rs`); this leaves room for denser packings.
+pub const PLANNED_BYTES_PER_PARTICLE: f64 = 2000.0;
+
+/// What a simulation will hold, known before anything is allocated or inserted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildPlan {
+    /// Particles the scene will hold once every factory has inserted (by count, or its mass over the
+    /// distribution's mean particle mass).
+    pub particles: u64,
+    /// Of those, from factories.
+    pub from_factories: u64,
+    /// Engine memory they need (B), at [`PLANNED_BYTES_PER_PARTICLE`].
+    pub bytes: f64,
+    /// The time step and what it was derived from.
+    pub time_step: TimeStepInfo,
 }
 
 impl SimulationBuilder {
@@ -43,7 +63,20 @@ impl SimulationBuilder {
             particles: Vec::new(),
             walls: Vec::new(),
             factories: Vec::new(),
+            memory_limit: None,
+            insert_at_start: true,
         }
+    }
+    /// Builds for a restore: the factories due at t = 0 do not insert (the checkpoint holds their
+    /// particles and their progress).
+    pub fn restoring(mut self) -> Self {
+        self.insert_at_start = false;
+        self
+    }
+    /// Refuses to build a simulation that would need more engine memory than `bytes`.
+    pub fn memory_limit(mut self, bytes: u64) -> Self {
+        self.memory_limit = Some(bytes);
+        self
     }
     /// Sets the contact law.
     pub fn law(mut self, law: ContactLaw) -> Self {
@@ -96,8 +129,62 @@ impl SimulationBuilder {
         self
     }
 
-    /// Validates and builds; evaluates the initial forces.
+    /// What the simulation will hold and its time step, with everything but the insertion checked:
+    /// no particle is allocated and no factory runs.
+    pub fn plan(&self) -> DemResult<BuildPlan> {
+        for f in &self.factories {
+            f.validate()?;
+        }
+        let mut from_factories = 0.0f64;
+        for f in &self.factories {
+            let rho = self
+                .materials
+                .get(f.material)
+                .map(|m| m.density)
+                .unwrap_or(f64::NAN);
+            from_factories += match f.amount {
+                crate::factory::Amount::Count(n) => n as f64,
+                crate::factory::Amount::Mass(kg) => (kg / (rho * f.radius.mean_volume())).ceil(),
+            };
+        }
+        let particles = self.particles.len() as f64 + from_factories;
+        let bytes = particles * PLANNED_BYTES_PER_PARTICLE;
+        if let Some(limit) = self.memory_limit {
+            if bytes > limit as f64 {
+                return Err(DemError::Resources {
+                    particles: particles as u64,
+                    bytes_needed: bytes,
+                    bytes_available: limit,
+                    bytes_per_particle: PLANNED_BYTES_PER_PARTICLE as u64,
+                });
+            }
+        }
+        for f in &self.factories {
+            let rho = self
+                .materials
+                .get(f.material)
+                .map_or(f64::NAN, |m| m.density);
+            f.check_room(rho)?;
+        }
+        let mut sizes = Particles::default();
+        for s in &self.particles {
+            sizes.push(s, &self.materials)?;
+        }
+        let (time_step, _) = self.time_step_for(&sizes)?;
+        Ok(BuildPlan {
+            particles: particles as u64,
+            from_factories: from_factories as u64,
+            bytes,
+            time_step,
+        })
+    }
+
+    /// Validates and builds; evaluates the initial forces. Checks the plan first (the memory the
+    /// scene needs against [`SimulationBuilder::memory_limit`], the room each factory asks for),
+    /// before anything is allocated or inserted.
     pub fn build(self) -> DemResult<Simulation> {
+        self.plan()?;
+        let self_insert = self.insert_at_start;
         let mut particles = Particles::default();
         for s in &self.particles {
             particles.push(s, &self.materials)?;
@@ -167,7 +254,9 @@ impl SimulationBuilder {
             times: StageTimes::default(),
         };
         sim.move_walls(0.0);
-        sim.insert_due(0.0)?;
+        if self_insert {
+            sim.insert_due(0.0)?;
+        }
         sim.rebuild_neighbours();
         sim.evaluate_forces(0.0)?;
         Ok(sim)

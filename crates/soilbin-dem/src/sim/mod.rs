@@ -7,7 +7,7 @@ mod builder;
 mod diagnostics;
 mod state;
 
-pub use builder::SimulationBuilder;
+pub use builder::{BuildPlan, SimulationBuilder, PLANNED_BYTES_PER_PARTICLE};
 pub use diagnostics::Diagnostics;
 pub use state::{SimState, WallState};
 

@@ -20,6 +20,9 @@
 //! mass and J3.
 
 mod build;
+mod snapshot;
+
+pub use snapshot::SnapshotError;
 
 use crate::kinetostatics::KinetoStatics;
 use glam::{DQuat, DVec3};
@@ -73,7 +76,7 @@ impl MultibodyOptions {
 }
 
 /// A load on the arm in the mechanism frame: a force through B and the whole moment about B.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ArmLoad {
     /// Force (N).
     pub force: DVec3,

@@ -18,8 +18,8 @@ use crate::schema::{RollingDef, StepDef, V3};
 use glam::DVec3;
 use materials::Materials;
 use soilbin_dem::{
-    ContactLaw, DemError, MaterialId, MaterialSet, ParticleSpec, RollingModel, Simulation,
-    SimulationBuilder, TimeStep, WallId,
+    BuildPlan, ContactLaw, DemError, MaterialId, MaterialSet, ParticleSpec, RollingModel,
+    Simulation, SimulationBuilder, TimeStep, WallId,
 };
 
 pub(crate) fn v3(v: V3) -> DVec3 {
@@ -57,8 +57,61 @@ fn finite3(v: V3) -> bool {
     v.0.is_finite() && v.1.is_finite() && v.2.is_finite()
 }
 
-/// Checks a scene and builds its simulation.
-pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
+/// A scene checked and turned into the engine's builder, nothing allocated or inserted yet.
+pub struct Prepared {
+    /// The engine's builder, with the memory this machine has as its limit.
+    pub builder: SimulationBuilder,
+    /// Geometry names, in wall order (the mechanism's arm last, as `arm`).
+    pub geometry_names: Vec<String>,
+    /// Material names, by material id.
+    pub material_names: Vec<String>,
+    /// Warnings (dropped degenerate triangles, …).
+    pub warnings: Vec<String>,
+    /// The mechanism, when the scene has one.
+    pub mechanism: Option<SceneMechanism>,
+    materials: MaterialSet,
+}
+
+impl Prepared {
+    /// What the simulation will hold (particles, memory, time step): no factory runs.
+    pub fn plan(&self, ls: &LoadedScene) -> Result<BuildPlan, SceneError> {
+        self.builder
+            .plan()
+            .map_err(|e| engine_error(ls, &self.materials, e))
+    }
+
+    /// Builds the simulation: the factories due at t = 0 insert, the initial forces are evaluated.
+    pub fn build(self, ls: &LoadedScene) -> Result<Built, SceneError> {
+        let Prepared {
+            builder,
+            geometry_names,
+            material_names,
+            warnings,
+            mut mechanism,
+            materials,
+        } = self;
+        let sim = builder
+            .build()
+            .map_err(|e| engine_error(ls, &materials, e))?;
+        if let Some(tw) = mechanism.as_mut().and_then(|m| m.two_way.as_mut()) {
+            tw.options.dt = sim.dt() * tw.every as f64;
+        }
+        if ls.scene.start_from.is_none() {
+            // a restart's particles are the checkpoint's: its probes are checked once restored
+            check_probes(ls, &sim)?;
+        }
+        Ok(Built {
+            sim,
+            geometry_names,
+            material_names,
+            warnings,
+            mechanism,
+        })
+    }
+}
+
+/// Checks a scene and turns it into the engine's builder.
+pub fn prepare(ls: &LoadedScene) -> Result<Prepared, SceneError> {
     let s = &ls.scene;
     let mut warnings = Vec::new();
     if s.name.trim().is_empty() {
@@ -80,6 +133,12 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
             ..ContactLaw::default()
         })
         .particles(particles(ls, &materials)?);
+    if let Some(m) = crate::machine::available_memory() {
+        b = b.memory_limit(m);
+    }
+    if s.start_from.is_some() {
+        b = b.restoring();
+    }
     let walls = geometry::walls(ls, &materials, &mut warnings)?;
     let mut names: Vec<String> = walls.iter().map(|w| w.name.clone()).collect();
     for w in walls {
@@ -102,18 +161,19 @@ pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
         mechanism = Some(m);
         b = b.wall(arm);
     }
-    let sim = b.build().map_err(|e| engine_error(ls, &materials.set, e))?;
-    if let Some(tw) = mechanism.as_mut().and_then(|m| m.two_way.as_mut()) {
-        tw.options.dt = sim.dt() * tw.every as f64;
-    }
-    check_probes(ls, &sim)?;
-    Ok(Built {
-        sim,
+    Ok(Prepared {
+        builder: b,
         geometry_names: names,
         material_names: materials.names(),
         warnings,
         mechanism,
+        materials: materials.set,
     })
+}
+
+/// Checks a scene and builds its simulation.
+pub fn build(ls: &LoadedScene) -> Result<Built, SceneError> {
+    prepare(ls)?.build(ls)
 }
 
 /// The time-step rule, and a positive end time.
@@ -185,19 +245,27 @@ fn check_output(ls: &LoadedScene) -> Result<(), SceneError> {
 }
 
 /// Probed ids must be particles of the scene: present now, or to come from a factory by count.
-fn check_probes(ls: &LoadedScene, sim: &Simulation) -> Result<(), SceneError> {
+pub fn check_probes(ls: &LoadedScene, sim: &Simulation) -> Result<(), SceneError> {
     let s = &ls.scene;
-    let total = sim.particles().len() as u64
-        + s.factories
-            .iter()
-            .map(|f| f.count.unwrap_or(0))
-            .sum::<u64>();
+    let present = sim.particles().len() as u64;
+    let to_come = s
+        .factories
+        .iter()
+        .map(|f| f.count.unwrap_or(0))
+        .sum::<u64>();
+    let total = present + to_come;
+    let state = if s.start_from.is_some() {
+        "restored from start_from"
+    } else {
+        "listed"
+    };
     for (k, id) in s.output.probes.iter().enumerate() {
         if sim.index_of(*id).is_none() && (*id as u64) >= total {
             return Err(ls.err(
                 &[key("output"), key("probes"), Seg::Index(k)],
                 format!(
-                    "expected a particle id below {total} (the scene's particle count), found {id}"
+                    "expected a particle id below {total} (the scene's particle count: \
+                     {present} {state}, {to_come} from factories), found {id}"
                 ),
             ));
         }
@@ -221,7 +289,21 @@ fn engine_error(ls: &LoadedScene, mats: &MaterialSet, e: DemError) -> SceneError
             )
         }
         DemError::TimeStep { .. } => ls.err(&[key("time"), key("step")], e.to_string()),
-        DemError::Insertion { factory, .. } => {
+        DemError::Resources { .. } => {
+            // at the factory that asks for the most
+            let k = ls
+                .scene
+                .factories
+                .iter()
+                .enumerate()
+                .max_by_key(|(_, f)| f.count.unwrap_or(0))
+                .map(|(k, _)| k);
+            match k {
+                Some(k) => ls.err(&[key("factories"), Seg::Index(k)], e.to_string()),
+                None => ls.err(&[key("particles")], e.to_string()),
+            }
+        }
+        DemError::Insertion { factory, .. } | DemError::Overfull { factory, .. } => {
             let k = ls
                 .scene
                 .factories
