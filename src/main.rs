@@ -180,7 +180,20 @@ enum Command {
     },
 }
 
+/// A write past the file-size limit (`ulimit -f`, a Slurm job's) would kill the process with SIGXFSZ
+/// before it could say why or close its log; ignored, the write fails with EFBIG instead and the run
+/// stops with an error naming the file, its log valid up to there (as on a full disk, ENOSPC).
+fn ignore_file_size_signal() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_IGN at start, before any thread exists, installs
+    // no handler and touches no Rust state.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
 fn main() -> ExitCode {
+    ignore_file_size_signal();
     let result = match Cli::parse().command {
         Command::Run {
             scene,

@@ -53,6 +53,17 @@ fn no_crate_imports_one_above_it() {
                 "soilbin-scene",
             ][..],
         ),
+        // the fuzz targets: a face over the readers, like the CLI (nothing imports it but tests)
+        (
+            "soilbin-fuzz",
+            &[
+                "soilbin-mech",
+                "soilbin-log",
+                "soilbin-cosim",
+                "soilbin-scene",
+                "soilbin-campaign",
+            ][..],
+        ),
     ]
     .into_iter()
     .collect();

@@ -36,6 +36,7 @@ pub mod error;
 pub mod plot;
 pub mod reader;
 pub mod records;
+pub mod stream;
 pub mod vtk;
 pub mod writer;
 

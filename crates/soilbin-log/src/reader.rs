@@ -89,45 +89,32 @@ pub fn read_messages(path: &Path, topics: &[&str]) -> Result<Messages, LogError>
         path: path.to_path_buf(),
         reason: format!("cannot read it: {e}"),
     })?;
-    let mut out = Messages::default();
-    let stream = match mcap::MessageStream::new(&bytes) {
-        Ok(s) => s,
-        Err(e) => {
-            return Err(LogError {
-                path: path.to_path_buf(),
-                reason: format!("not an MCAP file: {e}"),
-            })
-        }
-    };
-    let mut last_time = 0.0;
-    for m in stream {
-        match m {
-            Ok(m) => {
-                out.read += 1;
-                last_time = m.log_time as f64 * 1e-9;
-                if topics.is_empty() || topics.contains(&m.channel.topic.as_str()) {
-                    out.messages.push(Message {
-                        topic: m.channel.topic.clone(),
-                        schema: m
-                            .channel
-                            .schema
-                            .as_ref()
-                            .map(|s| s.name.clone())
-                            .unwrap_or_default(),
-                        time_s: last_time,
-                        data: m.data.into_owned(),
-                    });
-                }
-            }
-            Err(e) => {
-                out.damage = Some(format!(
-                    "the log is damaged or truncated after {} messages (last at t = {last_time:.6} s): {e}",
-                    out.read
-                ));
-                break;
-            }
-        }
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(LogError {
+            path: path.to_path_buf(),
+            reason: "not an MCAP file: it does not begin with the MCAP magic bytes".into(),
+        });
     }
+    let mut out = Messages::default();
+    let mut last_time = 0.0;
+    let stopped = crate::stream::for_each_message(&bytes, |m| {
+        out.read += 1;
+        last_time = m.log_time as f64 * 1e-9;
+        if topics.is_empty() || topics.contains(&m.topic) {
+            out.messages.push(Message {
+                topic: m.topic.to_string(),
+                schema: m.schema.to_string(),
+                time_s: last_time,
+                data: m.data.to_vec(),
+            });
+        }
+    });
+    out.damage = stopped.map(|why| {
+        format!(
+            "the log is damaged or truncated after {} messages (last at t = {last_time:.6} s): {why}",
+            out.read
+        )
+    });
     Ok(out)
 }
 

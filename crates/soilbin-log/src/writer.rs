@@ -11,7 +11,6 @@ use foxglove::messages::{
 };
 use foxglove::Encode;
 use std::collections::{BTreeMap, HashMap};
-use std::fmt;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -105,10 +104,10 @@ impl LogWriter {
         Ok(log)
     }
 
-    fn err(&self, e: impl fmt::Display) -> LogError {
+    fn err(&self, e: impl std::error::Error + 'static) -> LogError {
         LogError {
             path: self.path.clone(),
-            reason: e.to_string(),
+            reason: write_failure(&e),
         }
     }
 
@@ -197,7 +196,10 @@ impl LogWriter {
         time_s: f64,
         m: &M,
     ) -> Result<(), LogError> {
-        let schema = M::get_schema().ok_or_else(|| self.err("message has no schema"))?;
+        let schema = M::get_schema().ok_or_else(|| LogError {
+            path: self.path.clone(),
+            reason: "message has no schema".into(),
+        })?;
         let c = self.channel(
             topic,
             name,
@@ -354,4 +356,33 @@ fn identity() -> Pose {
             w: 1.0,
         }),
     }
+}
+
+/// A write error in words: the error and its causes (the operating system's reason is the last),
+/// and what to do when the disk is full or the file-size limit is reached.
+fn write_failure(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut words = e.to_string();
+    let mut io_kind = None;
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cause {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            io_kind = Some(io.kind());
+        }
+        if !std::ptr::addr_eq(c, e) {
+            words.push_str(&format!(": {c}"));
+        }
+        cause = c.source();
+    }
+    let hint = match io_kind {
+        Some(std::io::ErrorKind::FileTooLarge) => {
+            "; the file-size limit of this process (ulimit -f, or the job's) is reached"
+        }
+        Some(std::io::ErrorKind::StorageFull) => "; the disk is full",
+        Some(std::io::ErrorKind::QuotaExceeded) => "; the disk quota is exceeded",
+        _ => return words,
+    };
+    format!(
+        "{words}{hint}: the log holds every record written before (replay reads it, and start_from \
+         its last checkpoint); free space or raise the limit and restart from it"
+    )
 }

@@ -81,6 +81,23 @@ impl DesignDef {
         }
     }
 
+    /// How many points the design has for `k` parameters (as f64: a grid's count can overflow an
+    /// integer before it is refused).
+    pub fn size(&self, k: usize) -> f64 {
+        let k = k as f64;
+        match *self {
+            DesignDef::Grid(levels) => (levels as f64).powf(k),
+            // the centre, and each parameter over its levels less the centre's own
+            DesignDef::OneAtATime(levels) => {
+                let off_centre = if levels % 2 == 1 { levels - 1 } else { levels };
+                1.0 + k * off_centre as f64
+            }
+            DesignDef::LatinHypercube(n) => n as f64,
+            DesignDef::BoxBehnken => box_behnken_size(k as usize) as f64,
+            DesignDef::Morris { trajectories, .. } => trajectories as f64 * (k + 1.0),
+        }
+    }
+
     /// The design's points for `k` parameters, random draws from `seed`.
     pub fn points(&self, k: usize, seed: u64) -> Vec<Point> {
         let plain = |u: Vec<f64>| Point { u, morris: None };
@@ -152,6 +169,10 @@ fn latin_hypercube(k: usize, n: usize, seed: u64) -> Vec<Vec<f64>> {
     (0..n)
         .map(|i| cols.iter().map(|c| c[i]).collect())
         .collect()
+}
+
+fn box_behnken_size(k: usize) -> usize {
+    4 * k * k.saturating_sub(1) / 2 + 3
 }
 
 fn box_behnken(k: usize) -> Vec<Vec<f64>> {
@@ -235,6 +256,27 @@ mod tests {
         }
         assert_eq!(a, DesignDef::LatinHypercube(n).points(3, 7));
         assert_ne!(a, DesignDef::LatinHypercube(n).points(3, 8));
+    }
+
+    #[test]
+    fn size_counts_the_points() {
+        let designs = [
+            DesignDef::Grid(3),
+            DesignDef::Grid(4),
+            DesignDef::OneAtATime(3),
+            DesignDef::OneAtATime(4),
+            DesignDef::LatinHypercube(7),
+            DesignDef::BoxBehnken,
+            DesignDef::Morris {
+                trajectories: 5,
+                levels: 4,
+            },
+        ];
+        for d in designs {
+            for k in 3..6 {
+                assert_eq!(d.size(k), d.points(k, 1).len() as f64, "{d:?}, k = {k}");
+            }
+        }
     }
 
     #[test]

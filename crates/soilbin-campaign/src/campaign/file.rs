@@ -223,6 +223,10 @@ impl LoadedCampaignFile {
     }
 }
 
+/// The most trials one campaign plans: each is a folder with its scene, and a plan beyond this is
+/// a typing slip or a study for several campaigns.
+pub const MAX_TRIALS: usize = 100_000;
+
 /// Reads and checks a campaign file (the template and the paths are checked by the plan).
 pub fn load_campaign_file(path: &Path) -> Result<LoadedCampaignFile, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {
@@ -274,6 +278,18 @@ pub fn load_campaign_file(path: &Path) -> Result<LoadedCampaignFile, SceneError>
     d.design
         .check(d.parameters.len())
         .map_err(|m| c.err(&[key("design")], m))?;
+    let trials = d.design.size(d.parameters.len()) * d.seeds as f64;
+    if trials > MAX_TRIALS as f64 {
+        return Err(c.err(
+            &[key("design")],
+            format!(
+                "{} points × {} seeds is {trials:.0} trials; a campaign plans at most {MAX_TRIALS} \
+                 (split it into campaigns, or use fewer points or seeds)",
+                d.design.size(d.parameters.len()),
+                d.seeds
+            ),
+        ));
+    }
     if d.responses.is_empty() {
         return Err(c.err(&[key("responses")], "expected at least one response"));
     }
