@@ -257,3 +257,38 @@ fn a_cut_short_file_is_reported_as_such() {
     let msg = soilbin_scene::parse(path, &wrong).unwrap_err().to_string();
     assert!(msg.contains("sed") && !msg.contains("cut short"), "{msg}");
 }
+
+/// A campaign whose design and seeds would plan more trials than any study needs (a slip of the
+/// keyboard) is refused when read, with the figures, before a folder is made.
+#[test]
+fn a_campaign_of_too_many_trials_is_refused_when_read() {
+    let dir = temp_dir("campaign-size");
+    std::fs::write(
+        dir.join("bed.ron"),
+        bed("100", "0.01", "", "[]", "bed.mcap"),
+    )
+    .unwrap();
+    let campaign = r#"Campaign(
+    name: "big",
+    template: "bed.ron",
+    parameters: [
+        Parameter(path: "interactions[soil,soil].static_friction", range: (0.3, 0.7)),
+    ],
+    design: LatinHypercube(60000),
+    seeds: 2,
+    responses: { "height": BedHeight() },
+    analysis: Table,
+)"#;
+    let path = dir.join("big.ron");
+    std::fs::write(&path, campaign).unwrap();
+    let err = soilbin_campaign::campaign::file::load_campaign_file(&path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("design") && err.contains("120000 trials") && err.contains("at most 100000"),
+        "{err}"
+    );
+    // one under the limit is read
+    std::fs::write(&path, campaign.replace("60000", "50000")).unwrap();
+    assert!(soilbin_campaign::campaign::file::load_campaign_file(&path).is_ok());
+}
