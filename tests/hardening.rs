@@ -292,3 +292,49 @@ fn a_campaign_of_too_many_trials_is_refused_when_read() {
     std::fs::write(&path, campaign.replace("60000", "50000")).unwrap();
     assert!(soilbin_campaign::campaign::file::load_campaign_file(&path).is_ok());
 }
+
+/// A path to a device, a folder or a fifo where a file is expected (an include, a restart's log, a
+/// mesh, a log to replay) is refused at once, not read forever (`/dev/zero` never ends).
+#[test]
+fn devices_and_folders_named_as_files_are_refused_at_once() {
+    let dir = temp_dir("devices");
+    let base = bed("100", "0.01", "RESTART", "[]", "bed.mcap");
+    let cases = [
+        (
+            "include",
+            base.replace("    particles: [],", "    includes: [\"/dev/zero\"],\n    particles: [],"),
+        ),
+        (
+            "start_from",
+            base.replace("RESTART", "start_from: Some(\"/dev/zero\"),"),
+        ),
+        (
+            "mesh",
+            base.replace(
+                "open: [Top])),",
+                "open: [Top])),\n        Geometry(name: \"m\", material: \"steel\", shape: Mesh(stl: \"/dev/zero\")),",
+            ),
+        ),
+        ("folder include", base.replace("    particles: [],", "    includes: [\"/\"],\n    particles: [],")),
+    ];
+    for (what, text) in cases {
+        assert_ne!(text, base, "{what}: the scene was changed");
+        let p = dir.join(format!("{}.ron", what.replace(' ', "-")));
+        std::fs::write(&p, text.replace("RESTART", "")).unwrap();
+        let (out, took) = soilbin("check", &p, Duration::from_secs(20));
+        let out = out.unwrap_or_else(|| panic!("{what}: check hung"));
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains("regular file"), "{what}: {err}");
+        assert!(took < Duration::from_secs(2), "{what}: {took:?}");
+    }
+    let replay = Command::new(bin())
+        .args(["replay", "/dev/zero"])
+        .output()
+        .unwrap();
+    assert!(
+        stderr(&replay).contains("regular file"),
+        "{}",
+        stderr(&replay)
+    );
+}

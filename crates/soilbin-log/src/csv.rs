@@ -68,10 +68,15 @@ impl Table {
     /// Reads `path`; an unreadable or empty file, or one with fewer than two rows, is an error.
     pub fn read(path: &Path) -> Result<Table, CsvError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| CsvError {
+        let bytes = crate::stream::read_regular(path).map_err(|e| CsvError {
             file: file.clone(),
             line: None,
             message: e.to_string(),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| CsvError {
+            file: file.clone(),
+            line: None,
+            message: format!("not UTF-8 text: {e}"),
         })?;
         Table::parse(&file, &text)
     }

@@ -23,7 +23,8 @@ pub fn read_summary(path: &Path) -> Result<LogSummary, LogError> {
         path: path.to_path_buf(),
         reason,
     };
-    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read it: {e}")))?;
+    let bytes =
+        crate::stream::read_regular(path).map_err(|e| err(format!("cannot read it: {e}")))?;
     let summary = mcap::Summary::read(&bytes)
         .map_err(|e| err(format!("not a readable MCAP file: {e}")))?
         .ok_or_else(|| err("it has no summary section (the run did not finish it)".into()))?;
@@ -85,7 +86,7 @@ pub struct Messages {
 /// Reads every message of `topics` (all when empty) by streaming through the file, so a truncated or
 /// damaged log is read as far as it is intact.
 pub fn read_messages(path: &Path, topics: &[&str]) -> Result<Messages, LogError> {
-    let bytes = std::fs::read(path).map_err(|e| LogError {
+    let bytes = crate::stream::read_regular(path).map_err(|e| LogError {
         path: path.to_path_buf(),
         reason: format!("cannot read it: {e}"),
     })?;

@@ -87,3 +87,16 @@ pub fn for_each_message(bytes: &[u8], mut each: impl FnMut(RawMessage<'_>)) -> O
     }
     None
 }
+
+/// Reads a file a user named whole, refusing at once what is not a regular file (a device such as
+/// `/dev/zero`, a folder, a fifo), which would otherwise be read forever.
+pub fn read_regular(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "it is a folder, a device, a fifo or a socket, not a regular file",
+        ));
+    }
+    std::fs::read(path)
+}

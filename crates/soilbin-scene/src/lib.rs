@@ -31,6 +31,7 @@ pub mod brackets;
 pub mod build;
 pub mod draw;
 pub mod error;
+pub mod files;
 pub mod load;
 pub mod machine;
 pub mod mechanism;

@@ -45,7 +45,7 @@ impl LoadedScene {
 
 /// Reads and parses a scene file.
 pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    let text = crate::files::read_text(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         line: 0,
         column: 0,
@@ -63,7 +63,7 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
         } else {
             dir.join(inc)
         };
-        let inc_text = std::fs::read_to_string(&file).map_err(|e| {
+        let inc_text = crate::files::read_text(&file).map_err(|e| {
             SceneError::at(
                 path,
                 &text,
@@ -119,7 +119,7 @@ pub fn include_warnings(ls: &LoadedScene) -> Vec<String> {
     let mut out = Vec::new();
     for inc in &ls.scene.includes {
         let file = ls.resolve(inc);
-        let Ok(text) = std::fs::read_to_string(&file) else {
+        let Ok(text) = crate::files::read_text(&file) else {
             continue;
         };
         let Ok(mf) = parse_as::<MaterialsFile>(&file, &text) else {

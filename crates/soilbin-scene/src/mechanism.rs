@@ -25,7 +25,7 @@ pub struct LoadedMechanism {
 
 /// Reads a scene with a mechanism block, or a bare `Mechanism(...)` file.
 pub fn load_mechanism(path: &Path) -> Result<LoadedMechanism, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    let text = crate::files::read_text(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         line: 0,
         column: 0,

@@ -65,6 +65,8 @@ pub fn load_stl(
             placement.scale
         )));
     }
+    // a binary STL is 84 + 50 bytes a triangle: 4 GiB is 86 million triangles
+    crate::files::check_regular(path, 4 << 30).map_err(|e| err(format!("cannot open it: {e}")))?;
     let file = File::open(path).map_err(|e| err(format!("cannot open it: {e}")))?;
     let mut reader = BufReader::new(file);
     let stl = stl_io::read_stl(&mut reader)

@@ -235,7 +235,7 @@ impl LoadedCampaign {
 
 /// Reads and checks a campaign; errors carry the file, line, column and field.
 pub fn load_campaign(path: &Path) -> Result<LoadedCampaign, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    let text = soilbin_scene::files::read_text(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         line: 0,
         column: 0,
@@ -281,7 +281,7 @@ pub fn load_campaign(path: &Path) -> Result<LoadedCampaign, SceneError> {
     let mut interactions = Vec::new();
     for (i, inc) in t.includes.iter().enumerate() {
         let p = path.parent().unwrap_or(Path::new("")).join(inc);
-        let inc_text = std::fs::read_to_string(&p).map_err(|e| {
+        let inc_text = soilbin_scene::files::read_text(&p).map_err(|e| {
             at(
                 &[k("trial"), k("includes"), Seg::Index(i)],
                 format!("cannot read {}: {e}", p.display()),

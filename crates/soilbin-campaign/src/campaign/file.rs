@@ -229,7 +229,7 @@ pub const MAX_TRIALS: usize = 100_000;
 
 /// Reads and checks a campaign file (the template and the paths are checked by the plan).
 pub fn load_campaign_file(path: &Path) -> Result<LoadedCampaignFile, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    let text = soilbin_scene::files::read_text(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         line: 0,
         column: 0,
