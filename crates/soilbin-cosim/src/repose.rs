@@ -204,6 +204,8 @@ fn heap_particles<'a>(
     // 1. heap particles
     let candidates: Vec<&Sphere> = spheres
         .iter()
+        // a frame read from a damaged log may hold any number: only finite spheres are placed
+        .filter(|s| s.position.is_finite() && s.radius.is_finite() && s.radius > 0.0)
         .filter(|s| s.speed < o.slow_speed && s.position.z - s.radius >= plate_z - 0.5 * s.radius)
         .filter(|s| match o.plate {
             Some((cx, cy, rad)) => (s.position.x - cx).hypot(s.position.y - cy) <= rad,
@@ -228,7 +230,12 @@ fn heap_particles<'a>(
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    if let Some(v) = grid.get(&(x + dx, y + dy, z + dz)) {
+                    let cell = (
+                        x.saturating_add(dx),
+                        y.saturating_add(dy),
+                        z.saturating_add(dz),
+                    );
+                    if let Some(v) = grid.get(&cell) {
                         for &j in v {
                             if j != i {
                                 let t = candidates[j];
