@@ -177,12 +177,7 @@ pub fn calibrate(
             },
             None => Found::Undetermined("the inversion failed".into()),
         }
-    } else {
-        let (name, t) = cal
-            .targets
-            .iter()
-            .next()
-            .expect("a target (checked at load)");
+    } else if let Some((name, t)) = cal.targets.iter().next() {
         let curve = if k == 2 {
             iso_curve(&surfaces[name], t.sample().mean, 100)
                 .into_iter()
@@ -199,6 +194,10 @@ pub fn calibrate(
                 k - cal.targets.len()
             ),
         }
+    } else {
+        // a campaign file's targets are checked non-empty when read; one edited in the campaign
+        // folder afterwards is answered, not a panic
+        Found::Undetermined("the campaign names no target to calibrate against".into())
     };
     let verdicts = verdicts(cal, m, results);
     let mut files = Vec::new();
