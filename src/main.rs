@@ -177,6 +177,9 @@ enum Command {
         /// Write the particle frames as .vtp files plus a .pvd series into this folder.
         #[arg(long)]
         vtk: Option<PathBuf>,
+        /// Write the particle frames as one LAMMPS text dump (a snapshot a frame) into this file.
+        #[arg(long)]
+        lammps_dump: Option<PathBuf>,
         /// Plot the topic into this .png or .svg (with --x and --y).
         #[arg(long, requires_all = ["topic", "x", "y"])]
         plot: Option<PathBuf>,
@@ -274,6 +277,7 @@ fn main() -> ExitCode {
             topic,
             csv,
             vtk,
+            lammps_dump,
             plot,
             x,
             y,
@@ -281,7 +285,7 @@ fn main() -> ExitCode {
             &log,
             topic,
             csv,
-            vtk,
+            (vtk, lammps_dump),
             plot.map(|p| (p, x.unwrap_or_default(), y.unwrap_or_default())),
         ),
     };

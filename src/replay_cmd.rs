@@ -1,5 +1,5 @@
-//! `soilbin replay` and `soilbin repose`: what a log holds, exported to CSV, plots or VTK, and the
-//! angle of repose of its heap.
+//! `soilbin replay` and `soilbin repose`: what a log holds, exported to CSV, plots, VTK or a LAMMPS
+//! dump, and the angle of repose of its heap.
 
 use crate::CliError;
 use soilbin_campaign::campaign::responses::{repose_of_log, ResponseError};
@@ -66,7 +66,7 @@ pub fn replay(
     log: &Path,
     topic: Option<String>,
     csv: Option<PathBuf>,
-    vtk: Option<PathBuf>,
+    (vtk, dump): (Option<PathBuf>, Option<PathBuf>),
     plot: Option<(PathBuf, String, String)>,
 ) -> Result<(), CliError> {
     let read = soilbin_log::read_messages(log, &[]).map_err(CliError::input)?;
@@ -107,19 +107,23 @@ pub fn replay(
             );
         }
     }
+    let frames: Vec<soilbin_log::Message> = msgs
+        .iter()
+        .filter(|m| m.topic == "/particles")
+        .cloned()
+        .collect();
+    if let Some(path) = &dump {
+        let n = soilbin_log::write_lammps_dump(path, &frames).map_err(CliError::failed)?;
+        println!("{n} particle frames written to {}", path.display());
+    }
     if let Some(dir) = &vtk {
-        let frames: Vec<soilbin_log::Message> = msgs
-            .iter()
-            .filter(|m| m.topic == "/particles")
-            .cloned()
-            .collect();
         let n = soilbin_log::write_vtk(dir, &frames).map_err(CliError::failed)?;
         println!(
             "{n} particle frames written to {} (open particles.pvd)",
             dir.display()
         );
     }
-    if topic.is_some() || vtk.is_some() || plot.is_some() {
+    if topic.is_some() || vtk.is_some() || dump.is_some() || plot.is_some() {
         return Ok(());
     }
     println!("log {} of scene \"{name}\"", log.display());

@@ -7,7 +7,7 @@
 //! 4. [`gather_kick`]: per particle, in a fixed order, Σ pair + wall + gravity, the Standard rolling
 //!    torque, then v^{n+1} = v^{n+½} + (Δt/2)F^{n+1}/m.
 
-use crate::contact::rolling::standard_torque;
+use crate::contact::rolling::{standard_torque, standard_torque_unlimited};
 use crate::contact::PairTable;
 use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
 use crate::neighbor::{Neighbours, PairOutput, RowTotal, WallOutput, ROW_CHUNK};
@@ -519,6 +519,7 @@ pub(crate) fn gather_kick(
     gravity: DVec3,
     dt: f64,
     rolling: &mut [(DVec3, f64)],
+    at_rest_limiter: bool,
 ) -> Option<usize> {
     let half = 0.5 * dt;
     let pl = &nb.pairs;
@@ -562,7 +563,11 @@ pub(crate) fn gather_kick(
                     limit += o.rolling;
                 }
                 if limit > 0.0 {
-                    let tr = standard_torque(limit, w[k], ti, inv_inertia[i], dt);
+                    let tr = if at_rest_limiter {
+                        standard_torque(limit, w[k], ti, inv_inertia[i], dt)
+                    } else {
+                        standard_torque_unlimited(limit, w[k])
+                    };
                     roll[k] = (tr, limit);
                     ti += tr;
                 } else {

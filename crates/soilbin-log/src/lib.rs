@@ -8,7 +8,7 @@
 //! This crate receives plain records; it knows nothing of the engine's internals. Its rooms:
 //! [`records`] (what is logged), [`writer`] (the MCAP writer), [`reader`] (summary and messages,
 //! damaged logs read up to the damage), [`checkpoint`] (the `/checkpoint` codec), [`csv`] (JSON
-//! topics to CSV, CSV tables in), [`vtk`] (particle frames for ParaView) and [`plot`] (PNG/SVG).
+//! topics to CSV, CSV tables in), [`vtk`] (particle frames for ParaView), [`dump`] (the same as a LAMMPS dump) and [`plot`] (PNG/SVG).
 //!
 //! ```
 //! use soilbin_log::*;
@@ -32,6 +32,7 @@
 
 pub mod checkpoint;
 pub mod csv;
+pub mod dump;
 pub mod error;
 pub mod plot;
 pub mod reader;
@@ -41,6 +42,7 @@ pub mod vtk;
 pub mod writer;
 
 pub use csv::{json_to_csv, Table};
+pub use dump::write_lammps_dump;
 pub use error::{CheckpointError, CsvError, ExportError, FrameError, LogError, PlotError};
 pub use reader::{decode_particles, read_messages, read_summary, LogSummary, Message, Messages};
 pub use records::{

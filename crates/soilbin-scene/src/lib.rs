@@ -32,6 +32,7 @@ pub mod build;
 pub mod draw;
 pub mod error;
 pub mod files;
+pub mod lammps;
 pub mod load;
 pub mod machine;
 pub mod mechanism;

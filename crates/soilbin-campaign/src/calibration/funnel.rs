@@ -81,6 +81,7 @@ pub fn trial_scene(c: &LoadedCampaign, gamma: f64, seed: u64, mcap: &str) -> Sce
         materials: c.materials.clone(),
         interactions,
         particles: vec![],
+        particle_files: vec![],
         factories: vec![fill],
         geometries,
         mechanism: None,

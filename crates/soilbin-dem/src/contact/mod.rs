@@ -304,7 +304,7 @@ pub fn evaluate(
     let mu_r = p.rolling_friction;
     if mu_r > 0.0 {
         match law.rolling {
-            RollingModel::Standard => {
+            RollingModel::Standard | RollingModel::StandardNoLimiter => {
                 out.rolling_limit_i = mu_r * load * c.lever_i;
                 out.rolling_limit_j = mu_r * load * c.lever_j;
             }

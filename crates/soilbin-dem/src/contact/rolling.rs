@@ -3,6 +3,8 @@
 //! - [`RollingModel::Standard`] — EDEM Standard (Sakaguchi et al. 1993): on each body, a constant torque
 //!   of magnitude μ_r F_n ℓ_i opposing its own spin. Applied per body by the limiter of §3.4 (see
 //!   [`standard_torque`]) once every other torque on the body is known.
+//! - [`RollingModel::StandardNoLimiter`] — the same torque applied in full along −ω̂_i every step, as
+//!   EDEM publishes it ([`standard_torque_unlimited`]).
 //! - [`RollingModel::RelativeSpin`] — EDEM RVD / LIGGGHTS `cdt`: τ = μ_r F_n R* ω̂_r,t on the relative
 //!   tangential spin, i gets −τ, j gets +τ; capped so it cannot reverse ω_r,t within one step.
 //! - [`RollingModel::Epsd`] — Ai et al. (2011) type C / LIGGGHTS `epsd`: spring k_r = 2.25 k_n μ_r² R*²,
@@ -17,6 +19,9 @@ pub enum RollingModel {
     /// EDEM Standard constant directional torque, with the at-rest limiter (default).
     #[default]
     Standard,
+    /// EDEM Standard as published, without the at-rest limiter: every step the full μ_r F_n ℓ_i along
+    /// −ω̂_i, so a body at rest chatters about ω = 0 (kept to show what the limiter changes).
+    StandardNoLimiter,
     /// EDEM RVD / LIGGGHTS CDT on the relative spin, with the no-reversal cap.
     RelativeSpin,
     /// Elastic–plastic spring–dashpot (type C / `epsd`) with the given viscous damping ratio η_r.
@@ -50,6 +55,12 @@ pub fn standard_torque(
     } else {
         need * (limit / n2.sqrt())
     }
+}
+
+/// The EDEM Standard torque without the limiter: μ_r F_n ℓ along −ω̂, zero only when ω is exactly 0.
+#[inline(always)]
+pub fn standard_torque_unlimited(limit: f64, omega: DVec3) -> DVec3 {
+    -limit * omega.normalize_or_zero()
 }
 
 /// Pairwise rolling torque on i (j gets the opposite) for the relative-spin and EPSD models.

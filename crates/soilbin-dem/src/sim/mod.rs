@@ -403,6 +403,7 @@ impl Simulation {
             self.model.gravity,
             dt,
             &mut self.rolling,
+            self.model.law.rolling != crate::contact::rolling::RollingModel::StandardNoLimiter,
         );
         let t3 = Instant::now();
         step::wall_wrenches(

@@ -13,9 +13,11 @@ pub(crate) mod mechanism;
 pub use mechanism::{SceneMechanism, TwoWaySetup};
 
 use crate::error::{key, SceneError, Seg};
+use crate::lammps::{read_particle_file, ParticleFileFormat};
 use crate::load::LoadedScene;
 use crate::schema::{
-    ContactModelDef, FrictionCapDef, JkrLifecycleDef, RollingDef, SlipSpringDef, StepDef, V3,
+    ContactModelDef, FrictionCapDef, JkrLifecycleDef, ParticleFileFormatDef, RollingDef,
+    SlipSpringDef, StepDef, V3,
 };
 use glam::DVec3;
 use materials::Materials;
@@ -220,6 +222,42 @@ fn particles(ls: &LoadedScene, materials: &Materials) -> Result<Vec<ParticleSpec
             angular_velocity: v3(pd.angular_velocity),
         });
     }
+    for (k, fd) in ls.scene.particle_files.iter().enumerate() {
+        let p = |f: &str| vec![key("particle_files"), Seg::Index(k), key(f)];
+        let m = materials.id(ls, p("material"), &fd.material)?;
+        let format = match fd.format {
+            ParticleFileFormatDef::LammpsData => ParticleFileFormat::LammpsData,
+            ParticleFileFormatDef::LammpsDump => ParticleFileFormat::LammpsDump,
+        };
+        let rows = read_particle_file(&ls.resolve(&fd.file), format)
+            .map_err(|e| ls.err(&p("file"), e.to_string()))?;
+        let density = ls
+            .scene
+            .materials
+            .get(&fd.material)
+            .map_or(0.0, |d| d.density);
+        if let Some(d) = rows
+            .iter()
+            .filter_map(|r| r.density)
+            .find(|d| (d - density).abs() > 1e-6 * density)
+        {
+            return Err(ls.err(
+                &p("material"),
+                format!(
+                    "the file gives density {d} kg/m³, the material {:?} {density} kg/m³; give the \
+                     particles a material of the file's density",
+                    fd.material
+                ),
+            ));
+        }
+        out.extend(rows.iter().map(|r| ParticleSpec {
+            material: m,
+            radius: r.radius,
+            position: r.position,
+            velocity: r.velocity,
+            angular_velocity: r.angular_velocity,
+        }));
+    }
     Ok(out)
 }
 
@@ -317,6 +355,7 @@ pub fn contact_law(c: &ContactModelDef) -> ContactLaw {
     ContactLaw {
         rolling: match c.rolling {
             RollingDef::Standard => RollingModel::Standard,
+            RollingDef::StandardNoLimiter => RollingModel::StandardNoLimiter,
             RollingDef::RelativeSpin => RollingModel::RelativeSpin,
             RollingDef::Epsd { damping_ratio } => RollingModel::Epsd { damping_ratio },
         },

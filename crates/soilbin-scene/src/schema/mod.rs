@@ -46,6 +46,9 @@ pub struct Scene {
     /// Explicit particles (ids 0, 1, … in file order).
     #[serde(default)]
     pub particles: Vec<ParticleDef>,
+    /// Particles read from another code's files (ids after the explicit particles, file by file).
+    #[serde(default)]
+    pub particle_files: Vec<ParticleFileDef>,
     /// Particle factories (ids after the explicit particles, factory by factory).
     #[serde(default)]
     pub factories: Vec<FactoryDef>,
@@ -150,6 +153,27 @@ pub struct ParticleDef {
     /// Angular velocity (rad/s), default 0.
     #[serde(default = "zero")]
     pub angular_velocity: V3,
+}
+
+/// Particles from a file another DEM code wrote (`soilbin_scene::lammps`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "ParticleFile")]
+pub struct ParticleFileDef {
+    /// The file, relative to the scene file's folder.
+    pub file: String,
+    /// What kind of file.
+    pub format: ParticleFileFormatDef,
+    /// Material name of every particle in it.
+    pub material: String,
+}
+
+/// The kinds of particle file read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ParticleFileFormatDef {
+    /// LAMMPS data file, `atom_style sphere` (id type diameter density x y z).
+    LammpsData,
+    /// LAMMPS text dump (its last snapshot), columns by header name.
+    LammpsDump,
 }
 
 /// A particle factory.
@@ -485,6 +509,8 @@ pub enum RollingDef {
     /// EDEM Standard.
     #[default]
     Standard,
+    /// EDEM Standard without the at-rest limiter (full torque along −ω̂ every step).
+    StandardNoLimiter,
     /// EDEM RVD / LIGGGHTS CDT.
     RelativeSpin,
     /// Elastic–plastic spring–dashpot.
