@@ -26,7 +26,9 @@ for c in $CASES; do
   case $code in
     lmp) (cd $HERE && $MPI lmp -in in.pour -var data "$RUNS/lattice.data" -var Lx $LX -var Ly $LY -var roll "$roll" \
             -var nsettle $NSETTLE -var out "$RUNS/$c" -log "$RUNS/$c.log" -screen none) ;;
-    lig) (cd $HERE && $MPI liggghts -in in.pour.lig -var data "$RUNS/lattice.data" -var Lx $LX -var Ly $LY -var roll "$roll" \
+    lig) if [ "$roll" = none ]; then r=cdt; pp=0; pw=0; else r=$roll; pp=0.2; pw=0.1; fi
+         (cd $HERE && $MPI liggghts -in in.pour.lig -var data "$RUNS/lattice.data" -var Lx $LX -var Ly $LY -var roll $r \
+            -var mupp $pp -var mupw $pw \
             -var nsettle $NSETTLE -var out "$RUNS/$c" -log "$RUNS/$c.log" -screen none) ;;
     soilbin)
       case $roll in

@@ -210,6 +210,9 @@ struct Due {
     series: Schedule,
     frame: Schedule,
     checkpoint: Schedule,
+    /// The steps the last series and frame were recorded at, so `finish` does not repeat them.
+    series_step: Option<u64>,
+    frame_step: Option<u64>,
 }
 
 /// A run: build it with [`Run::new`], step it with [`Run::step`] or [`Run::run_to_end`], close it with
@@ -249,6 +252,8 @@ impl<S: Sink> Run<S> {
                 t0,
                 eps,
             ),
+            series_step: None,
+            frame_step: None,
         };
         Run {
             sim,
@@ -322,6 +327,8 @@ impl<S: Sink> Run<S> {
             r.record_frame()
         });
         self.fail_on(r)?;
+        self.due.series_step = Some(self.sim.step_count());
+        self.due.frame_step = self.due.series_step;
         Ok(())
     }
 
@@ -365,11 +372,13 @@ impl<S: Sink> Run<S> {
             let r = self.timed(|r| r.record_series());
             self.fail_on(r)?;
             self.due.series.passed(t, eps);
+            self.due.series_step = Some(self.sim.step_count());
         }
         if self.due.frame.due(t, eps) {
             let r = self.timed(|r| r.record_frame());
             self.fail_on(r)?;
             self.due.frame.passed(t, eps);
+            self.due.frame_step = Some(self.sim.step_count());
         }
         // the last step's checkpoint is the final one, written by `finish`
         if self.due.checkpoint.due(t, eps) && !self.is_done() {
@@ -392,15 +401,22 @@ impl<S: Sink> Run<S> {
         Ok(())
     }
 
-    /// Closes the run: the final series, frame and checkpoint unless the state is broken, and the
+    /// Closes the run: the final series, frame (each unless the last step recorded it) and checkpoint
+    /// unless the state is broken, and the
     /// soil-resistance peaks as a summary. The sink comes back for its owner to close, with the
     /// result of these last records.
     pub fn finish(mut self) -> (Finished<S>, Result<(), SinkError>) {
         let mut result = Ok(());
         if !self.broken && self.begun {
+            let now = Some(self.sim.step_count());
+            let (series, frame) = (self.due.series_step != now, self.due.frame_step != now);
             result = self.timed(|r| {
-                r.record_series()?;
-                r.record_frame()?;
+                if series {
+                    r.record_series()?;
+                }
+                if frame {
+                    r.record_frame()?;
+                }
                 r.write_checkpoint()
             });
         }
