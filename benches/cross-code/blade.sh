@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The cross-code blade: one bed, settled once by LAMMPS from the peers' lattice (30 layers on 300 x 160 mm,
+# The cross-code blade: one bed, settled once by LAMMPS from the peers' lattice (26 layers on 300 x 160 mm,
 # 20,000 steps, sds rolling, no cohesion) and written as a data file, read by both codes; then a 60 mm
 # blade pulled 200 mm at 0.5 m/s at two depths, without and with cohesion (JKR 1.43 J/m^2), in LAMMPS
 # (in.blade) and soilbin (blade.ron, EPSD rolling against sds); steady draft = mean over 100-200 mm of
@@ -13,7 +13,7 @@ HERE=benches/cross-code
 PEERS=${PEERS:-$(cd ../shared/peers 2>/dev/null && pwd || true)}
 RUNS=${RUNS:-target/cross-code/blade}
 NP=${NP:-2}
-LX=0.3; LY=0.16; NZ=30; Y0=0.05; Y1=0.11; VB=0.5; NRUN=${NRUN:-16000}
+LX=0.3; LY=0.16; NZ=26; Y0=0.05; Y1=0.11; VB=0.5; NRUN=${NRUN:-16000}
 mkdir -p "$RUNS"; RUNS=$(cd "$RUNS" && pwd)
 MPI="mpirun --allow-run-as-root -np $NP"
 cargo build --release --quiet
@@ -39,7 +39,7 @@ for c in $CASES; do
             -var y0 $Y0 -var y1 $Y1 -var ztip "$ztip" -var vb $VB -var nrun $NRUN -var out "$RUNS/$c" \
             -log "$RUNS/$c.log" -screen none) ;;
     soilbin)
-      sed -e "s/TEND/$TEND/; s/GAM/$gam/; s/Y0/$Y0/; s/Y1/$Y1/; s/ZTIP/$ztip/; s/VB/$VB/; s/blade.mcap/$c.mcap/" \
+      sed -e "s/TEND/$TEND/; s/GAM/$gam/; s/(LX, LY,/($LX, $LY,/; s/Y0/$Y0/; s/Y1/$Y1/; s/ZTIP/$ztip/; s/VB/$VB/; s/blade.mcap/$c.mcap/" \
         $HERE/blade.ron > "$RUNS/$c.ron"
       target/release/soilbin run "$RUNS/$c.ron" --quiet --threads "$NP" > "$RUNS/$c.log"
       target/release/soilbin replay "$RUNS/$c.mcap" --topic /geometry/blade/wrench --csv "$RUNS/$c.csv" >> "$RUNS/$c.log" ;;
