@@ -159,6 +159,15 @@ enum Command {
         /// Plate radius about the heap axis (m); default unbounded.
         #[arg(long)]
         plate_radius: Option<f64>,
+        /// Width of the profile's bins in mean diameters (default 1.5; a small heap needs less).
+        #[arg(long)]
+        bin_diameters: Option<f64>,
+        /// Fewest bins in the 20-80 % height band for a view to count (default 5).
+        #[arg(long)]
+        min_bins: Option<usize>,
+        /// Least R² of a view's line for it to count (default 0.95).
+        #[arg(long)]
+        min_r2: Option<f64>,
         /// Print one JSON object (mean_deg, sd_deg, views) for scripts.
         #[arg(long)]
         json: bool,
@@ -226,7 +235,33 @@ fn ignore_file_size_signal() {
 
 fn main() -> ExitCode {
     ignore_file_size_signal();
-    let result = match Cli::parse().command {
+    let command = Cli::parse().command;
+    // every command runs on a worker of one pool (of --threads, else one a core): the engine's
+    // parallel loops then start without handing each one over from a thread outside the pool
+    let threads = match &command {
+        Command::Run { threads, .. } => threads.unwrap_or(0),
+        _ => 0,
+    };
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(p)
+            if !matches!(
+                &command,
+                Command::Run {
+                    threads: Some(0),
+                    ..
+                }
+            ) =>
+        {
+            p
+        }
+        _ => return report(Err(CliError::input("--threads must be a positive number"))),
+    };
+    report(pool.install(|| dispatch(command)))
+}
+
+/// Runs a command.
+fn dispatch(command: Command) -> Result<(), CliError> {
+    match command {
         Command::Run {
             scene,
             out,
@@ -262,8 +297,21 @@ fn main() -> ExitCode {
             time,
             plate_z,
             plate_radius,
+            bin_diameters,
+            min_bins,
+            min_r2,
             json,
-        } => replay_cmd::repose(&log, time, plate_z, plate_radius, json),
+        } => {
+            let d = soilbin_cosim::repose::ReposeOptions::default();
+            let o = soilbin_cosim::repose::ReposeOptions {
+                plate_z,
+                bin_diameters: bin_diameters.unwrap_or(d.bin_diameters),
+                min_bins: min_bins.unwrap_or(d.min_bins),
+                min_r2: min_r2.unwrap_or(d.min_r2),
+                ..d
+            };
+            replay_cmd::repose(&log, time, o, plate_radius, json)
+        }
         Command::Mechanism {
             file,
             rpm,
@@ -288,7 +336,11 @@ fn main() -> ExitCode {
             (vtk, lammps_dump),
             plot.map(|p| (p, x.unwrap_or_default(), y.unwrap_or_default())),
         ),
-    };
+    }
+}
+
+/// The exit code of a command's result, its error printed.
+fn report(result: Result<(), CliError>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError::Input(m)) => {

@@ -10,14 +10,10 @@ use std::path::{Path, PathBuf};
 pub fn repose(
     log: &Path,
     time: Option<f64>,
-    plate_z: Option<f64>,
+    options: ReposeOptions,
     plate_radius: Option<f64>,
     json: bool,
 ) -> Result<(), CliError> {
-    let options = ReposeOptions {
-        plate_z,
-        ..Default::default()
-    };
     let r = repose_of_log(log, time, &options, plate_radius).map_err(|e| match e {
         ResponseError::Repose(_) => CliError::failed(e),
         other => CliError::input(other),

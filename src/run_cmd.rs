@@ -27,14 +27,8 @@ pub fn run(
     end: Option<f64>,
     set: &[String],
 ) -> Result<(), CliError> {
-    if let Some(n) = threads {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global();
-        if n == 0 || pool.is_err() {
-            return Err(CliError::input("--threads must be a positive number"));
-        }
-    }
+    // main runs every command on a pool of `threads` workers
+    debug_assert!(threads.is_none_or(|n| n == rayon::current_num_threads()));
     let run = SceneRun::new(setup(scene, set)?, &RunOptions { out, end }).map_err(|e| match e {
         soilbin_campaign::SetupError::Scene(e) => CliError::scene(e),
         other => CliError::input(other),

@@ -16,6 +16,7 @@ fn write_log(path: &std::path::Path, angle: f64) {
         radius: heap.iter().map(|s| s.radius as f32).collect(),
         speed: vec![0.0; heap.len()],
         material: vec![0.0; heap.len()],
+        velocity: vec![],
     };
     w.particles(1.0, &f).unwrap();
     w.finish().unwrap();

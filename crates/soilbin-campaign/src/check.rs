@@ -13,6 +13,39 @@ pub struct Checked {
     pub warnings: Vec<String>,
     /// What was derived, a line a fact.
     pub report: String,
+    /// The same facts as numbers and names, for a program.
+    pub facts: Facts,
+}
+
+/// What a check derives, as values (SI units).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Facts {
+    /// The scene's name.
+    pub name: String,
+    /// The time step (s).
+    pub time_step_s: f64,
+    /// The Rayleigh time of the smallest particle (s; infinite without particles).
+    pub rayleigh_time_s: f64,
+    /// Hertz contact time at the reference speed (s).
+    pub contact_time_s: f64,
+    /// Particles in all.
+    pub particles: u64,
+    /// Particles made by factories.
+    pub from_factories: u64,
+    /// Planned engine memory (bytes).
+    pub engine_bytes: f64,
+    /// Simulated start time (s; a restart's checkpoint time, else 0).
+    pub start_s: f64,
+    /// End time (s).
+    pub end_s: f64,
+    /// Steps to the end.
+    pub steps: u64,
+    /// Material names.
+    pub materials: Vec<String>,
+    /// Geometry names.
+    pub geometries: Vec<String>,
+    /// The log the run writes.
+    pub log: std::path::PathBuf,
 }
 
 /// Checks `scene` and derives what a run of it needs, without running a factory (a restart's
@@ -75,8 +108,24 @@ pub fn check_scene(scene: &Path) -> Result<Checked, SceneError> {
         prepared.material_names, prepared.geometry_names
     );
     let _ = writeln!(r, "log: {}", ls.resolve(&s.output.mcap).display());
+    let facts = Facts {
+        name: s.name.clone(),
+        time_step_s: ts.dt,
+        rayleigh_time_s: ts.rayleigh_time,
+        contact_time_s: ts.contact_time,
+        particles: plan.particles as u64,
+        from_factories: plan.from_factories as u64,
+        engine_bytes: plan.bytes as f64,
+        start_s: t0,
+        end_s: s.time.end,
+        steps,
+        materials: prepared.material_names.clone(),
+        geometries: prepared.geometry_names.clone(),
+        log: ls.resolve(&s.output.mcap),
+    };
     Ok(Checked {
         warnings,
         report: r,
+        facts,
     })
 }

@@ -40,6 +40,7 @@ pub mod compare;
 pub mod error;
 pub mod info;
 pub mod mechanism_run;
+pub mod one_trial;
 pub mod plots;
 pub mod scene_run;
 pub mod sink;

@@ -93,6 +93,7 @@ pub fn particle_frame(p: &Particles) -> ParticleFrame {
         radius: vec![0.0; n],
         speed: vec![0.0; n],
         material: vec![0.0; n],
+        velocity: vec![[0.0; 3]; n],
     };
     for i in 0..n {
         let id = p.id[i] as usize;
@@ -100,7 +101,9 @@ pub fn particle_frame(p: &Particles) -> ParticleFrame {
             let x = p.position[i];
             f.positions[id] = [x.x as f32, x.y as f32, x.z as f32];
             f.radius[id] = p.radius[i] as f32;
-            f.speed[id] = p.velocity[i].length() as f32;
+            let v = p.velocity[i];
+            f.speed[id] = v.length() as f32;
+            f.velocity[id] = [v.x as f32, v.y as f32, v.z as f32];
             f.material[id] = p.material[i] as f32;
         }
     }

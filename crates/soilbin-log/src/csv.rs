@@ -6,43 +6,50 @@ use crate::error::{CsvError, ExportError};
 use crate::reader::Message;
 use std::path::Path;
 
-/// A JSON topic flattened to CSV: one row a message, arrays of three as `name_x, name_y, name_z`,
-/// `time_s` first, the other fields in name order. Errors name the message that is not a JSON object.
+/// One message's fields flattened: arrays of three as `name_x, name_y, name_z`, `time_s` first, the
+/// other fields in name order. Errors name the message that is not a JSON object.
+fn flatten(k: usize, m: &Message) -> Result<Vec<(String, serde_json::Value)>, ExportError> {
+    let not_object = |reason: Option<String>| ExportError::NotAnObject {
+        index: k,
+        topic: m.topic.clone(),
+        reason,
+    };
+    let v: serde_json::Value =
+        serde_json::from_slice(&m.data).map_err(|e| not_object(Some(e.to_string())))?;
+    let serde_json::Value::Object(obj) = v else {
+        return Err(not_object(None));
+    };
+    let mut cols = Vec::with_capacity(obj.len() + 2);
+    for (name, val) in obj {
+        match val {
+            serde_json::Value::Array(a) if a.len() == 3 => {
+                for (axis, x) in ["x", "y", "z"].iter().zip(a) {
+                    cols.push((format!("{name}_{axis}"), x));
+                }
+            }
+            other => cols.push((name, other)),
+        }
+    }
+    cols.sort_by(|a, b| (a.0 != "time_s", &a.0).cmp(&(b.0 != "time_s", &b.0)));
+    Ok(cols)
+}
+
+/// A JSON topic flattened to CSV: one row a message, the columns of the first message (see
+/// [`json_columns`] for the flattening), strings quoted.
 pub fn json_to_csv(messages: &[Message]) -> Result<String, ExportError> {
     let mut header: Vec<String> = Vec::new();
     let mut rows = Vec::with_capacity(messages.len());
     for (k, m) in messages.iter().enumerate() {
-        let not_object = |reason: Option<String>| ExportError::NotAnObject {
-            index: k,
-            topic: m.topic.clone(),
-            reason,
-        };
-        let v: serde_json::Value =
-            serde_json::from_slice(&m.data).map_err(|e| not_object(Some(e.to_string())))?;
-        let obj = v.as_object().ok_or_else(|| not_object(None))?;
-        let mut cols: Vec<(String, String)> = Vec::new();
-        for (name, val) in obj {
-            match val {
-                serde_json::Value::Array(a) if a.len() == 3 => {
-                    for (axis, x) in ["x", "y", "z"].iter().zip(a) {
-                        cols.push((format!("{name}_{axis}"), x.to_string()));
-                    }
-                }
-                serde_json::Value::String(t) => cols.push((name.clone(), format!("\"{t}\""))),
-                other => cols.push((name.clone(), other.to_string())),
-            }
-        }
-        cols.sort_by(|a, b| (a.0 != "time_s", &a.0).cmp(&(b.0 != "time_s", &b.0)));
+        let cols = flatten(k, m)?;
         if header.is_empty() {
             header = cols.iter().map(|c| c.0.clone()).collect();
         }
         let row: Vec<String> = header
             .iter()
-            .map(|h| {
-                cols.iter()
-                    .find(|c| &c.0 == h)
-                    .map(|c| c.1.clone())
-                    .unwrap_or_default()
+            .map(|h| match cols.iter().find(|c| &c.0 == h).map(|c| &c.1) {
+                Some(serde_json::Value::String(t)) => format!("\"{t}\""),
+                Some(other) => other.to_string(),
+                None => String::new(),
             })
             .collect();
         rows.push(row.join(","));
@@ -54,6 +61,58 @@ pub fn json_to_csv(messages: &[Message]) -> Result<String, ExportError> {
         out.push('\n');
     }
     Ok(out)
+}
+
+/// One column of a JSON topic.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    /// Numbers (booleans as 0 and 1; NaN where a message lacks the field or holds something else).
+    Numbers(Vec<f64>),
+    /// Text (anything not a number or boolean in the first message, as JSON text but strings bare).
+    Text(Vec<String>),
+}
+
+/// A JSON topic as columns, one value a message: the columns of the first message, flattened as
+/// `replay --csv` flattens them (arrays of three as `name_x, name_y, name_z`, `time_s` first).
+pub fn json_columns(messages: &[Message]) -> Result<Vec<(String, Column)>, ExportError> {
+    let mut out: Vec<(String, Column)> = Vec::new();
+    for (k, m) in messages.iter().enumerate() {
+        let cols = flatten(k, m)?;
+        if k == 0 {
+            out = cols
+                .iter()
+                .map(|(name, v)| {
+                    let c = if number(v).is_some() {
+                        Column::Numbers(Vec::with_capacity(messages.len()))
+                    } else {
+                        Column::Text(Vec::with_capacity(messages.len()))
+                    };
+                    (name.clone(), c)
+                })
+                .collect();
+        }
+        for (name, col) in out.iter_mut() {
+            let v = cols.iter().find(|c| &c.0 == name).map(|c| &c.1);
+            match col {
+                Column::Numbers(xs) => xs.push(v.and_then(number).unwrap_or(f64::NAN)),
+                Column::Text(ts) => ts.push(match v {
+                    Some(serde_json::Value::String(t)) => t.clone(),
+                    Some(other) => other.to_string(),
+                    None => String::new(),
+                }),
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A JSON number or boolean as a number.
+fn number(v: &serde_json::Value) -> Option<f64> {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64(),
+        serde_json::Value::Bool(b) => Some(f64::from(u8::from(*b))),
+        _ => None,
+    }
 }
 
 /// A CSV file read into its header and rows (blank lines skipped).
@@ -196,5 +255,43 @@ mod tests {
             csv,
             "time_s,force_n_x,force_n_y,force_n_z\n0.5,1,2,3\n1,1,2,3\n"
         );
+    }
+
+    #[test]
+    fn json_columns_are_the_csv_columns() {
+        let m = |t: f64, extra: &str| Message {
+            topic: "/w".into(),
+            schema: String::new(),
+            time_s: t,
+            data: format!(
+                "{{\"force_n\":[1,2.5,3],\"time_s\":{t},\"name\":\"a\",\"on\":true{extra}}}"
+            )
+            .into_bytes(),
+        };
+        let msgs = [m(0.5, ""), m(1.0, ",\"late\":1")];
+        let cols = json_columns(&msgs).unwrap();
+        let names: Vec<&str> = cols.iter().map(|c| c.0.as_str()).collect();
+        let csv = json_to_csv(&msgs).unwrap();
+        assert_eq!(csv.lines().next().unwrap(), names.join(","));
+        assert_eq!(
+            names,
+            [
+                "time_s",
+                "force_n_x",
+                "force_n_y",
+                "force_n_z",
+                "name",
+                "on"
+            ]
+        );
+        assert_eq!(cols[0].1, Column::Numbers(vec![0.5, 1.0]));
+        assert_eq!(cols[2].1, Column::Numbers(vec![2.5, 2.5]));
+        assert_eq!(cols[4].1, Column::Text(vec!["a".into(), "a".into()]));
+        assert_eq!(cols[5].1, Column::Numbers(vec![1.0, 1.0]));
+        let bad = Message {
+            data: b"[1,2]".to_vec(),
+            ..m(0.0, "")
+        };
+        assert!(json_columns(&[bad]).is_err());
     }
 }

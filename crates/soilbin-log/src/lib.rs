@@ -41,13 +41,16 @@ pub mod stream;
 pub mod vtk;
 pub mod writer;
 
-pub use csv::{json_to_csv, Table};
+pub use csv::{json_columns, json_to_csv, Column, Table};
 pub use dump::write_lammps_dump;
 pub use error::{CheckpointError, CsvError, ExportError, FrameError, LogError, PlotError};
-pub use reader::{decode_particles, read_messages, read_summary, LogSummary, Message, Messages};
+pub use reader::{
+    decode_cloud, decode_particles, read_messages, read_summary, Cloud, LogSummary, Message,
+    Messages,
+};
 pub use records::{
     json_schema, DiagnosticsRecord, GeometryMesh, MechanismStateRecord, ParticleFrame, Placement,
     ProbeRecord, Record, SoilResistanceRecord, WrenchRecord,
 };
 pub use vtk::write_vtk;
-pub use writer::{LogWriter, RunInfo, CHUNK_BYTES};
+pub use writer::{LogWriter, RunInfo, CHUNK_BYTES, POINT_STRIDE};

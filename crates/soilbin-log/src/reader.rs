@@ -119,36 +119,133 @@ pub fn read_messages(path: &Path, topics: &[&str]) -> Result<Messages, LogError>
     Ok(out)
 }
 
-/// Decodes a `/particles` point cloud into (x, y, z, radius, speed, material) per point.
-pub fn decode_particles(data: &[u8]) -> Result<Vec<[f32; 6]>, FrameError> {
+/// A `/particles` point cloud as it lies in the log: the packed points and where each field sits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cloud {
+    /// Bytes from one point to the next.
+    pub stride: usize,
+    /// (name, byte offset in a point, foxglove `NumericType`: 7 float32, 5 uint32, …).
+    pub fields: Vec<(String, usize, i32)>,
+    /// The points, `stride` bytes each, little-endian.
+    pub data: Vec<u8>,
+}
+
+impl Cloud {
+    /// Points in the cloud.
+    pub fn len(&self) -> usize {
+        self.data.len() / self.stride.max(1)
+    }
+    /// True when it holds no point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The 4 little-endian bytes at `offset` of point `i` (zeros outside the data).
+    pub fn word(&self, i: usize, offset: usize) -> [u8; 4] {
+        let at = i * self.stride + offset;
+        match self.data.get(at..at + 4) {
+            Some(b) => [b[0], b[1], b[2], b[3]],
+            None => [0; 4],
+        }
+    }
+    /// The byte offset of a field.
+    pub fn offset(&self, name: &str) -> Option<usize> {
+        self.fields.iter().find(|f| f.0 == name).map(|f| f.1)
+    }
+}
+
+/// Decodes a `/particles` point cloud, checked: a stride, x, y and z, every field inside the stride.
+pub fn decode_cloud(data: &[u8]) -> Result<Cloud, FrameError> {
     use foxglove::Decode;
     let cloud = PointCloud::decode(data).map_err(|e| FrameError(e.to_string()))?;
     let stride = cloud.point_stride as usize;
-    let offset = |name: &str| {
-        cloud
-            .fields
-            .iter()
-            .find(|f| f.name == name)
-            .map(|f| f.offset as usize)
-    };
-    let names = ["x", "y", "z", "radius", "speed", "material"];
-    let offs: Vec<Option<usize>> = names.iter().map(|n| offset(n)).collect();
-    if stride == 0 || offs[..3].iter().any(|o| o.is_none()) {
+    let fields: Vec<(String, usize, i32)> = cloud
+        .fields
+        .iter()
+        .map(|f| (f.name.clone(), f.offset as usize, f.r#type))
+        .collect();
+    let has = |n: &str| fields.iter().any(|f| f.0 == n);
+    if stride == 0 || !(has("x") && has("y") && has("z")) {
         return Err(FrameError("the point cloud has no x, y, z fields".into()));
     }
-    let n = cloud.data.len() / stride;
+    if let Some(f) = fields.iter().find(|f| f.1 + 4 > stride) {
+        return Err(FrameError(format!(
+            "field `{}` at byte {} lies outside the point stride {stride}",
+            f.0, f.1
+        )));
+    }
+    if cloud.data.len() % stride != 0 {
+        return Err(FrameError(format!(
+            "{} bytes of points are not a whole number of {stride}-byte points",
+            cloud.data.len()
+        )));
+    }
+    Ok(Cloud {
+        stride,
+        fields,
+        data: cloud.data.to_vec(),
+    })
+}
+
+/// Decodes a `/particles` point cloud into (x, y, z, radius, speed, material) per point.
+pub fn decode_particles(data: &[u8]) -> Result<Vec<[f32; 6]>, FrameError> {
+    let cloud = decode_cloud(data)?;
+    let names = ["x", "y", "z", "radius", "speed", "material"];
+    let offs: Vec<Option<usize>> = names.iter().map(|n| cloud.offset(n)).collect();
+    let n = cloud.len();
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let mut p = [0f32; 6];
         for (k, o) in offs.iter().enumerate() {
             if let Some(o) = o {
-                let at = i * stride + o;
-                if let Some(b) = cloud.data.get(at..at + 4) {
-                    p[k] = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-                }
+                p[k] = f32::from_le_bytes(cloud.word(i, *o));
             }
         }
         out.push(p);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{LogWriter, ParticleFrame, RunInfo};
+
+    #[test]
+    fn frames_carry_velocity_and_id_in_a_checked_layout() {
+        let path = std::env::temp_dir().join(format!("soilbin-cloud-{}.mcap", std::process::id()));
+        let mut w = LogWriter::create(&path, &RunInfo::default()).unwrap();
+        let f = ParticleFrame {
+            positions: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            radius: vec![0.5, 0.25],
+            speed: vec![5.0, 0.0],
+            material: vec![0.0, 1.0],
+            velocity: vec![[3.0, 4.0, 0.0], [0.0, 0.0, 0.0]],
+        };
+        w.particles(0.5, &f).unwrap();
+        w.finish().unwrap();
+        let m = read_messages(&path, &["/particles"]).unwrap().messages;
+        let _ = std::fs::remove_file(&path);
+        let c = decode_cloud(&m[0].data).unwrap();
+        assert_eq!((c.stride, c.len()), (crate::POINT_STRIDE as usize, 2));
+        let f32_at = |i, name| f32::from_le_bytes(c.word(i, c.offset(name).unwrap()));
+        assert_eq!(
+            [f32_at(0, "vx"), f32_at(0, "vy"), f32_at(0, "vz")],
+            [3.0, 4.0, 0.0]
+        );
+        assert_eq!(f32_at(1, "z"), 6.0);
+        assert_eq!(u32::from_le_bytes(c.word(1, c.offset("id").unwrap())), 1);
+        assert!(c.fields.iter().any(|f| f.0 == "id" && f.2 == 5)); // foxglove UINT32
+        assert_eq!(
+            decode_particles(&m[0].data).unwrap()[1],
+            [4.0, 5.0, 6.0, 0.25, 0.0, 1.0]
+        );
+        // a cloud whose points are not whole is refused, not read past its end
+        use foxglove::{Decode, Encode};
+        let mut cloud = PointCloud::decode(m[0].data.as_slice()).unwrap();
+        cloud.data = cloud.data[..cloud.data.len() - 3].to_vec().into();
+        let mut bytes = Vec::new();
+        cloud.encode(&mut bytes).unwrap();
+        let e = decode_cloud(&bytes).unwrap_err().to_string();
+        assert!(e.contains("not a whole number"), "{e}");
+    }
 }

@@ -18,6 +18,8 @@ pub struct ParticleFrame {
     pub speed: Vec<f32>,
     /// Material index.
     pub material: Vec<f32>,
+    /// Velocities (m/s).
+    pub velocity: Vec<[f32; 3]>,
 }
 
 /// A geometry drawn in the scene: a triangle list in its own frame.

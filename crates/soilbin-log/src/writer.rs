@@ -36,6 +36,9 @@ pub struct RunInfo {
     pub scene_path: String,
 }
 
+/// Bytes a particle in a `/particles` point cloud.
+pub const POINT_STRIDE: u32 = 40;
+
 /// Uncompressed bytes per chunk.
 pub const CHUNK_BYTES: u64 = 32 * 1024;
 
@@ -218,10 +221,12 @@ impl LogWriter {
         res
     }
 
-    /// A particle frame on `/particles` (point stride 24 bytes: x, y, z, radius, speed, material).
+    /// A particle frame on `/particles` (point stride [`POINT_STRIDE`] bytes: float32 x, y, z,
+    /// radius, speed, material, vx, vy, vz, then the stable id as uint32). A frame without
+    /// velocities (an older caller) logs zeros.
     pub fn particles(&mut self, time_s: f64, f: &ParticleFrame) -> Result<(), LogError> {
         let n = f.positions.len();
-        let mut data = Vec::with_capacity(n * 24);
+        let mut data = Vec::with_capacity(n * POINT_STRIDE as usize);
         for i in 0..n {
             for v in f.positions[i] {
                 data.extend_from_slice(&v.to_le_bytes());
@@ -229,17 +234,25 @@ impl LogWriter {
             data.extend_from_slice(&f.radius[i].to_le_bytes());
             data.extend_from_slice(&f.speed[i].to_le_bytes());
             data.extend_from_slice(&f.material[i].to_le_bytes());
+            for v in f.velocity.get(i).copied().unwrap_or_default() {
+                data.extend_from_slice(&v.to_le_bytes());
+            }
+            data.extend_from_slice(&(i as u32).to_le_bytes());
         }
         let field = |name: &str, offset: u32| PackedElementField {
             name: name.into(),
             offset,
-            r#type: NumericType::Float32 as i32,
+            r#type: if name == "id" {
+                NumericType::Uint32 as i32
+            } else {
+                NumericType::Float32 as i32
+            },
         };
         let cloud = PointCloud {
             timestamp: Some(stamp(time_s)),
             frame_id: "world".into(),
             pose: Some(identity()),
-            point_stride: 24,
+            point_stride: POINT_STRIDE,
             fields: vec![
                 field("x", 0),
                 field("y", 4),
@@ -247,6 +260,10 @@ impl LogWriter {
                 field("radius", 12),
                 field("speed", 16),
                 field("material", 20),
+                field("vx", 24),
+                field("vy", 28),
+                field("vz", 32),
+                field("id", 36),
             ],
             data: data.into(),
         };

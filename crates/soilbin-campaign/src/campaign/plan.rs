@@ -351,7 +351,7 @@ pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
         .probe_every
         .map(|p| span / p)
         .unwrap_or(steps_per_trial as f64);
-    let per_trial_bytes = frames * n as f64 * 24.0
+    let per_trial_bytes = frames * n as f64 * soilbin_log::POINT_STRIDE as f64
         + checkpoints * state_bytes
         + series * 160.0 * (scene.geometries.len() + 2) as f64;
     let trials = m.trials.len();

@@ -39,6 +39,16 @@ pub enum ResponseDef {
         /// Plate radius about the heap's axis (m); default unbounded.
         #[serde(default)]
         plate_radius: Option<f64>,
+        /// Width of the profile's radial bins in mean diameters, default 1.5 (a small heap needs
+        /// narrower bins to have `min_bins` in its band).
+        #[serde(default)]
+        bin_diameters: Option<f64>,
+        /// Fewest bins in the 20–80 % height band for a view to count, default 5.
+        #[serde(default)]
+        min_bins: Option<usize>,
+        /// Least R² of a view's straight line for it to count, default 0.95.
+        #[serde(default)]
+        min_r2: Option<f64>,
     },
     /// Mass of the spheres whose centres lie in the box, over its volume (kg/m³), last frame (or first).
     BulkDensity {
@@ -148,6 +158,20 @@ impl ResponseDef {
                     }
                     _ => Ok(()),
                 }
+            }
+            ResponseDef::AngleOfRepose {
+                bin_diameters: Some(b),
+                ..
+            } if !(*b > 0.0 && b.is_finite()) => Err(format!(
+                "expected a positive bin width in mean diameters, found {b}"
+            )),
+            ResponseDef::AngleOfRepose {
+                min_bins: Some(n), ..
+            } if *n < 2 => Err(format!("expected at least 2 bins for a slope, found {n}")),
+            ResponseDef::AngleOfRepose {
+                min_r2: Some(r), ..
+            } if !(0.0..=1.0).contains(r) => {
+                Err(format!("expected an R² between 0 and 1, found {r}"))
             }
             ResponseDef::BulkDensity { min, max, .. }
             | ResponseDef::SolidFraction { min, max, .. }
@@ -327,11 +351,18 @@ pub fn evaluate(def: &ResponseDef, logs: &TrialLogs) -> Result<f64, ResponseErro
         ResponseDef::AngleOfRepose {
             plate_z,
             plate_radius,
+            bin_diameters,
+            min_bins,
+            min_r2,
         } => {
             let spheres = last_spheres(logs)?;
+            let d = ReposeOptions::default();
             let mut o = ReposeOptions {
                 plate_z: *plate_z,
-                ..Default::default()
+                bin_diameters: bin_diameters.unwrap_or(d.bin_diameters),
+                min_bins: min_bins.unwrap_or(d.min_bins),
+                min_r2: min_r2.unwrap_or(d.min_r2),
+                ..d
             };
             if let Some(r) = plate_radius {
                 if let Ok(first) = measure(&spheres, &o) {

@@ -1,0 +1,272 @@
+//! Runs and trials from Python: the engine runs with the GIL released, on a pool of the threads
+//! asked for; every tenth of a second it takes the GIL back to let Python see signals (Ctrl-C) and
+//! to call the progress callback. An interrupt or an exception raised by the callback stops the
+//! run cleanly between two steps — the log is closed, valid up to there — and is then raised.
+
+use crate::{scene_error, RunError};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use soilbin_campaign::one_trial::{parse_response, Responses, Trial, TrialError};
+use soilbin_campaign::scene_run::{open_scene_with, RunOptions, SceneRun};
+use soilbin_campaign::SetupError;
+use soilbin_cosim::{Progress, StopFlag};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Seconds of wall clock between two visits to Python during a run.
+const VISIT: Duration = Duration::from_millis(100);
+
+/// What runs without the GIL reports when it takes it back.
+struct Watch {
+    stop: StopFlag,
+    callback: Option<Py<PyAny>>,
+    last: Option<Instant>,
+    error: Option<PyErr>,
+}
+
+impl Watch {
+    fn new(stop: StopFlag, callback: Option<Py<PyAny>>) -> Watch {
+        Watch {
+            stop,
+            callback,
+            last: None,
+            error: None,
+        }
+    }
+
+    /// Called by the run every few steps: signals and the callback, at most every [`VISIT`].
+    fn tick(&mut self, p: &Progress) {
+        if self.error.is_some() || self.last.is_some_and(|t| t.elapsed() < VISIT) {
+            return;
+        }
+        self.last = Some(Instant::now());
+        let callback = &self.callback;
+        let res = Python::attach(|py| -> PyResult<()> {
+            py.check_signals()?;
+            if let Some(cb) = callback {
+                let d = PyDict::new(py);
+                d.set_item("steps", p.steps)?;
+                d.set_item("total_steps", p.total_steps)?;
+                d.set_item("time_s", p.time)?;
+                d.set_item("end_s", p.end)?;
+                d.set_item("rate", p.rate)?;
+                cb.call1(py, (d,))?;
+            }
+            Ok(())
+        });
+        if let Err(e) = res {
+            self.error = Some(e);
+            self.stop.raise();
+        }
+    }
+}
+
+/// A rayon pool of `threads` (default one a core) that the run executes on: its parallel loops
+/// then start without a hand-over from a thread outside the pool (which costs a small scene more
+/// in system calls than its physics).
+fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
+    if threads == Some(0) {
+        return Err(PyValueError::new_err("threads must be a positive number"));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| PyValueError::new_err(format!("a pool of {threads:?} threads: {e}")))
+}
+
+/// Why a run could not be made or finished, carried out of the GIL-free section.
+enum Failed {
+    Scene(soilbin_scene::SceneError),
+    Other(String),
+}
+
+impl Failed {
+    fn into_py(self, py: Python<'_>) -> PyErr {
+        match self {
+            Failed::Scene(e) => scene_error(py, &e),
+            Failed::Other(why) => RunError::new_err(why),
+        }
+    }
+}
+
+impl From<SetupError> for Failed {
+    fn from(e: SetupError) -> Failed {
+        match e {
+            SetupError::Scene(s) => Failed::Scene(s),
+            other => Failed::Other(other.to_string()),
+        }
+    }
+}
+
+impl From<TrialError> for Failed {
+    fn from(e: TrialError) -> Failed {
+        match e {
+            TrialError::Scene(s) | TrialError::Setup(SetupError::Scene(s)) => Failed::Scene(s),
+            other => Failed::Other(other.to_string()),
+        }
+    }
+}
+
+/// A finished run, as plain values.
+struct Done {
+    log: PathBuf,
+    time_s: f64,
+    steps: u64,
+    particles: usize,
+    kinetic_energy_j: f64,
+    wall_s: f64,
+    rate: f64,
+    messages: u64,
+    log_bytes: u64,
+    warnings: Vec<String>,
+    stopped: Option<String>,
+}
+
+/// Runs `scene` (with `overrides` set by parameter path) into its log; a dict of what it did.
+#[pyfunction]
+#[pyo3(signature = (path, out=None, end=None, threads=None, overrides=None, progress=None))]
+pub fn run<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    out: Option<PathBuf>,
+    end: Option<f64>,
+    threads: Option<usize>,
+    overrides: Option<BTreeMap<String, f64>>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let set: Vec<(String, f64)> = overrides.unwrap_or_default().into_iter().collect();
+    let pool = pool(threads)?;
+    let (result, watch) = py.detach(move || {
+        let mut watch = Watch::new(StopFlag::default(), progress);
+        let work = || -> Result<Done, Failed> {
+            let setup = open_scene_with(&path, &set).map_err(Failed::Scene)?;
+            let warnings = setup.warnings.clone();
+            let run = SceneRun::new(setup, &RunOptions { out, end })?;
+            watch.stop = run.stop_flag();
+            let o = run
+                .run(&mut |p| watch.tick(p))
+                .map_err(|e| Failed::Other(format!("the log could not be written: {e}")))?;
+            let r = &o.report;
+            Ok(Done {
+                time_s: r.time,
+                steps: r.steps,
+                particles: r.particles,
+                kinetic_energy_j: r.kinetic_energy,
+                wall_s: r.wall_clock,
+                rate: r.rate(),
+                messages: o.messages,
+                log_bytes: o.log_bytes,
+                warnings,
+                stopped: o.stopped.map(|e| e.to_string()),
+                log: o.log,
+            })
+        };
+        let result = pool.install(work);
+        (result, watch)
+    });
+    let done = result.map_err(|f| f.into_py(py))?;
+    if let Some(e) = watch.error {
+        return Err(e);
+    }
+    if let Some(why) = &done.stopped {
+        let err = RunError::new_err(format!(
+            "{why} (the log {} is valid up to the stop)",
+            done.log.display()
+        ));
+        let _ = err.value(py).setattr("log", done.log.display().to_string());
+        return Err(err);
+    }
+    let d = PyDict::new(py);
+    d.set_item("log", done.log.display().to_string())?;
+    d.set_item("time_s", done.time_s)?;
+    d.set_item("steps", done.steps)?;
+    d.set_item("particles", done.particles)?;
+    d.set_item("kinetic_energy_j", done.kinetic_energy_j)?;
+    d.set_item("wall_s", done.wall_s)?;
+    d.set_item("particle_steps_per_s", done.rate)?;
+    d.set_item("messages", done.messages)?;
+    d.set_item("log_bytes", done.log_bytes)?;
+    d.set_item("warnings", done.warnings)?;
+    Ok(d)
+}
+
+/// Response definitions (RON, as in a campaign file) by name, each checked; a bad one raises a
+/// `SceneError` whose `field` is `responses[name]`.
+pub(crate) fn response_defs(
+    py: Python<'_>,
+    defs: &BTreeMap<String, String>,
+) -> PyResult<Responses> {
+    let mut out = Responses::new();
+    for (name, text) in defs {
+        let def = parse_response(text).map_err(|e| {
+            let err = scene_error(py, &e);
+            let v = err.value(py);
+            let _ = v.setattr("field", format!("responses[{name}]"));
+            let _ = v.setattr("message", format!("response `{name}`: {}", e.message));
+            err
+        })?;
+        out.insert(name.clone(), def);
+    }
+    Ok(out)
+}
+
+/// One trial: the template with `parameters` set by path and seed `seed`, run into `out`, its
+/// responses measured. Returns (values: name → float or None, errors: name → why, log, wall_s).
+#[pyfunction]
+#[pyo3(signature = (scene, parameters, seed, responses, out, threads=None, progress=None))]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
+pub fn trial(
+    py: Python<'_>,
+    scene: PathBuf,
+    parameters: BTreeMap<String, f64>,
+    seed: u64,
+    responses: BTreeMap<String, String>,
+    out: PathBuf,
+    threads: Option<usize>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(
+    BTreeMap<String, Option<f64>>,
+    BTreeMap<String, String>,
+    String,
+    f64,
+)> {
+    let defs = response_defs(py, &responses)?;
+    let set: Vec<(String, f64)> = parameters.into_iter().collect();
+    let pool = pool(threads)?;
+    let (result, watch) = py.detach(move || {
+        let mut watch = Watch::new(StopFlag::default(), progress);
+        let work = || -> Result<_, Failed> {
+            let t = Trial::new(&scene, &set, seed, defs, &out)?;
+            watch.stop = t.stop_flag();
+            Ok(t.run(&mut |p| watch.tick(p))?)
+        };
+        let result = pool.install(work);
+        (result, watch)
+    });
+    let o = result.map_err(|f| f.into_py(py))?;
+    if let Some(e) = watch.error {
+        return Err(e);
+    }
+    if let Some(why) = &o.stopped {
+        return Err(RunError::new_err(format!(
+            "{why} (the log {} is valid up to the stop)",
+            o.log.display()
+        )));
+    }
+    let mut values = BTreeMap::new();
+    let mut errors = BTreeMap::new();
+    for (name, v) in o.responses {
+        match v {
+            Ok(x) => {
+                values.insert(name, Some(x));
+            }
+            Err(why) => {
+                values.insert(name.clone(), None);
+                errors.insert(name, why);
+            }
+        }
+    }
+    Ok((values, errors, o.log.display().to_string(), o.wall_s))
+}
