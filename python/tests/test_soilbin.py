@@ -240,3 +240,34 @@ def test_response_helpers_write_campaign_ron():
 
 def test_version():
     assert soilbin.__version__ == cli("--version").stdout.split()[-1]
+
+
+def test_ctrl_c_stops_the_run_and_keeps_the_log(tmp_path):
+    """A real SIGINT to a Python process inside soilbin.run: KeyboardInterrupt is raised within a
+    fraction of a second, and the log is finished and readable."""
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "sigint.mcap"
+    script = (
+        "import soilbin, sys\n"
+        "try:\n"
+        f"    soilbin.run({str(SCENES / 'heap-small.ron')!r}, out={str(out)!r}, threads=1,\n"
+        "                progress=lambda p: print('t', p['time_s'], flush=True))\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True); sys.exit(3)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    for line in p.stdout:  # wait until the run is under way
+        if line.startswith("t ") and float(line.split()[1]) > 0.01:
+            break
+    sent = time.time()
+    p.send_signal(signal.SIGINT)
+    rest = p.stdout.read()
+    assert p.wait(timeout=60) == 3, rest
+    assert time.time() - sent < 10
+    assert "interrupted" in rest
+    log = soilbin.Log(out)
+    assert log.damage is None
+    assert 0.01 < log.checkpoints()[-1]["time_s"] < 1.0
