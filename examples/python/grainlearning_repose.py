@@ -11,12 +11,14 @@ On this small heap rolling friction sets the height and the angle, surface energ
 phi from 0.55 to 0.46), so the pair is identifiable; the angle itself scatters by several degrees
 with the seed (26.7 and 19.4 deg for two seeds of one point), the crown height by about 1 %.
 
-Against the lab give ``--angle``, ``--height`` and ``--phi`` (a lab heap on the same plate); without
-them the run is a *twin experiment*: the targets are soilbin's own responses at a known point
-(``--truth``), so the estimate can be checked against the values that made the data.
+Against the lab give ``--angle`` and, where they were measured, ``--height`` (the crown on the same
+plate) and ``--phi`` (from the lab's bulk density over the particle density); the filter then
+weighs only what was given. Without them the run is a *twin experiment*: the targets are soilbin's
+own three responses at a known point (``--truth``), so the estimate can be checked against the
+values that made the data.
 
     python examples/python/grainlearning_repose.py --samples 8 --iterations 2
-    python examples/python/grainlearning_repose.py --angle 38.9 --height 0.04 --phi 0.5 --samples 20 --iterations 4
+    python examples/python/grainlearning_repose.py --angle 38.86 --samples 20 --iterations 4
 
 Units: surface energy J/m², rolling friction dimensionless, angle deg, height m.
 """
@@ -48,7 +50,6 @@ RESPONSES = {
 }
 # a heap whose angle cannot be read (it arched, or ran off the plate) counts as one far from any lab
 FAILED = {"angle": 90.0, "height": 0.0, "phi": 0.0}
-OBSERVED = ("angle", "height", "phi")
 
 
 def heap(params: Sequence[float], seed: int, scene: Path = SCENE, threads: Optional[int] = None) -> Dict[str, float]:
@@ -69,9 +70,14 @@ def calibrate(
     threads: Optional[int] = None,
     log=print,
 ) -> List[dict]:
-    """Runs the filter; returns one record an iteration: the samples, their responses, the
-    posterior-weighted estimate and its coefficient of variation."""
+    """Runs the filter against ``targets`` (any of ``angle``, ``height``, ``phi``); returns one
+    record an iteration: the samples, their responses, the posterior-weighted estimate and its
+    coefficient of variation."""
     from grainlearning import BayesianCalibration
+
+    observed = [k for k in ("angle", "height", "phi") if targets.get(k) is not None]
+    if not observed:
+        raise ValueError("targets must give at least one of angle, height, phi")
 
     history: List[dict] = []
 
@@ -82,7 +88,7 @@ def calibrate(
             t = time.time()
             v = heap(p, seed, scene, threads)
             rows.append(v)
-            sims.append(np.array([[v[k]] for k in OBSERVED]))
+            sims.append(np.array([[v[k]] for k in observed]))
             log(f"  iteration {calib.curr_iter} sample {k}: gamma = {p[0]:.4f} J/m^2, mu_r = {p[1]:.4f} -> "
                 f"angle {v['angle']:.2f} deg, height {v['height'] * 1e3:.1f} mm, phi {v['phi']:.4f} "
                 f"({time.time() - t:.1f} s)")
@@ -97,8 +103,8 @@ def calibrate(
             "param_min": list(param_min),
             "param_max": list(param_max),
             "num_samples": samples,
-            "obs_names": list(OBSERVED),
-            "obs_data": [[targets[k]] for k in OBSERVED],
+            "obs_names": observed,
+            "obs_data": [[targets[k]] for k in observed],
             "ctrl_data": [0.0],
             "sim_name": "heap",
             "sigma_tol": 0.01,
@@ -136,15 +142,14 @@ def main() -> None:
     ap.add_argument("--threads", type=int)
     ap.add_argument("--json", type=Path, help="write the history here")
     a = ap.parse_args()
-    given = [x is not None for x in (a.angle, a.height, a.phi)]
-    if any(given) and not all(given):
-        ap.error("give --angle, --height and --phi, or none (the twin experiment)")
-    if not any(given):
+    if a.angle is None and (a.height is not None or a.phi is not None):
+        ap.error("a lab calibration needs --angle (with --height and --phi where measured)")
+    if a.angle is None:
         targets = heap(a.truth, a.seed, a.scene, a.threads)
         print(f"twin experiment: targets from gamma = {a.truth[0]} J/m^2, mu_r = {a.truth[1]}: "
               f"angle {targets['angle']:.2f} deg, height {targets['height'] * 1e3:.1f} mm, phi {targets['phi']:.4f}")
     else:
-        targets = {"angle": a.angle, "height": a.height, "phi": a.phi}
+        targets = {"angle": a.angle, "height": a.height, "phi": a.phi}  # None: not measured
     history = calibrate(targets, samples=a.samples, iterations=a.iterations, seed=a.seed, scene=a.scene,
                         threads=a.threads)
     if a.json:

@@ -63,7 +63,7 @@ def check(path: PathLike) -> dict:
 def _progress(progress: Progress, label: str):
     """A callback for the engine, and a closer for the bar it may open."""
     if progress is None or progress is False:
-        return None, lambda: None
+        return None, lambda finished: None
     if progress is True:
         from tqdm.auto import tqdm
 
@@ -79,9 +79,15 @@ def _progress(progress: Progress, label: str):
                                 refresh=False)
             bar.refresh()
 
-        return tick, bar.close
+        def close(finished: bool) -> None:
+            if finished and bar.total is not None:
+                bar.n = bar.total
+                bar.refresh()
+            bar.close()
+
+        return tick, close
     if callable(progress):
-        return progress, lambda: None
+        return progress, lambda finished: None
     raise TypeError(f"progress must be None, True or a callable taking a dict, not {type(progress).__name__}")
 
 
@@ -104,8 +110,9 @@ def run(
     (``log``, ``time_s``, ``steps``, ``particles``, ``wall_s``, ``particle_steps_per_s`` …).
     """
     tick, close = _progress(progress, os.path.basename(os.fspath(path)))
+    finished = False
     try:
-        return _native.run(
+        done = _native.run(
             os.fspath(path),
             out=None if out is None else os.fspath(out),
             end=end,
@@ -113,8 +120,10 @@ def run(
             overrides=None if overrides is None else {str(k): float(v) for k, v in overrides.items()},
             progress=tick,
         )
+        finished = True
+        return done
     finally:
-        close()
+        close(finished)
 
 
 def _definitions(responses: Mapping[str, str]) -> Dict[str, str]:
@@ -172,6 +181,7 @@ def trial(
     params = {str(k): float(v) for k, v in parameters.items()}
     tick, close = _progress(progress, os.path.basename(os.fspath(scene)))
     tmp = None
+    finished = False
     try:
         if out is None:
             tmp = tempfile.TemporaryDirectory(prefix="soilbin-trial-")
@@ -179,8 +189,9 @@ def trial(
         values, errors, log, _wall = _native.trial(
             os.fspath(scene), params, int(seed), definitions, os.fspath(out), threads=threads, progress=tick
         )
+        finished = True
         return _finish(values, errors, strict, log)
     finally:
-        close()
+        close(finished)
         if tmp is not None:
             tmp.cleanup()
