@@ -236,25 +236,14 @@ fn ignore_file_size_signal() {
 fn main() -> ExitCode {
     ignore_file_size_signal();
     let command = Cli::parse().command;
-    // every command runs on a worker of one pool (of --threads, else one a core): the engine's
-    // parallel loops then start without handing each one over from a thread outside the pool
+    // every command runs on a worker of one pool (of --threads, else one a core)
     let threads = match &command {
-        Command::Run { threads, .. } => threads.unwrap_or(0),
-        _ => 0,
+        Command::Run { threads, .. } => *threads,
+        _ => None,
     };
-    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
-        Ok(p)
-            if !matches!(
-                &command,
-                Command::Run {
-                    threads: Some(0),
-                    ..
-                }
-            ) =>
-        {
-            p
-        }
-        _ => return report(Err(CliError::input("--threads must be a positive number"))),
+    let pool = match soilbin_campaign::scene_run::pool(threads) {
+        Ok(p) => p,
+        Err(e) => return report(Err(CliError::input(format!("--{e}")))),
     };
     report(pool.install(|| dispatch(command)))
 }

@@ -48,34 +48,14 @@ pub fn run(
         })
         .map_err(CliError::failed)?;
     bar.finish_and_clear();
-    let r = &o.report;
-    let msg = format!(
-        "t = {:.6} s, {} steps, {} particles, kinetic energy {:.4e} J; {:.1} s wall, {:.3e} particle-steps/s; log {} ({} messages, {:.2} MB, {:.2} s writing)",
-        r.time,
-        r.steps,
-        r.particles,
-        r.kinetic_energy,
-        r.wall_clock,
-        r.rate(),
-        o.log.display(),
-        o.messages,
-        o.log_bytes as f64 / 1e6,
-        o.writing_s
-    );
+    let msg = o.summary();
     if let Some(why) = &o.stopped {
         return Err(CliError::Failed(format!(
             "error: {why}\nstate at the stop: {msg}"
         )));
     }
     println!("done: {msg}");
-    if let Some(p) = &r.peaks {
-        println!(
-            "soil resistance: Fx {:.3} N at {:.1}° … {:.3} N at {:.1}°; Fy {:.3} N at {:.1}° … {:.3} N at {:.1}°; torque about the planet axis {:.4} N·m at {:.1}° … {:.4} N·m at {:.1}°",
-            p.fx.min, p.fx.min_at_deg, p.fx.max, p.fx.max_at_deg,
-            p.fy.min, p.fy.min_at_deg, p.fy.max, p.fy.max_at_deg,
-            p.torque.min, p.torque.min_at_deg, p.torque.max, p.torque.max_at_deg
-        );
-    }
+    o.peaks_line().iter().for_each(|l| println!("{l}"));
     match &o.plots {
         Ok(files) => files.iter().for_each(|f| println!("wrote {}", f.display())),
         Err(e) => eprintln!("warning: the soil-resistance plots were not drawn: {e}"),

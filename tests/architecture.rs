@@ -79,6 +79,19 @@ fn no_crate_imports_one_above_it() {
         allowed.len(),
         "a crate without a layer: {crates:?}"
     );
+    // the Python package: a face over the library, like the CLI
+    let python: &[&str] = &[
+        "soilbin-campaign",
+        "soilbin-cosim",
+        "soilbin-log",
+        "soilbin-scene",
+    ];
+    for dep in soilbin_deps(&root().join("python/Cargo.toml")) {
+        assert!(
+            python.contains(&dep.as_str()),
+            "the Python package imports {dep}: it builds on the run and campaign layer only"
+        );
+    }
     for dir in crates {
         let name = dir.file_name().unwrap().to_string_lossy().to_string();
         let may = allowed
@@ -109,6 +122,7 @@ fn sources() -> Vec<PathBuf> {
     let mut files = Vec::new();
     rust_files(&root().join("src"), &mut files);
     rust_files(&root().join("crates"), &mut files);
+    rust_files(&root().join("python/src"), &mut files);
     files
 }
 
@@ -126,6 +140,13 @@ fn files_stay_modules_and_the_cli_stays_thin() {
     assert!(
         total < 1000,
         "src/ holds {total} lines: logic belongs in the crates"
+    );
+    let mut py = Vec::new();
+    rust_files(&root().join("python/src"), &mut py);
+    let total: usize = py.iter().map(|f| lines(f)).sum();
+    assert!(
+        total < 1000,
+        "python/src holds {total} lines: logic belongs in the crates"
     );
 }
 

@@ -63,17 +63,9 @@ impl Watch {
     }
 }
 
-/// A rayon pool of `threads` (default one a core) that the run executes on: its parallel loops
-/// then start without a hand-over from a thread outside the pool (which costs a small scene more
-/// in system calls than its physics).
+/// The pool the run executes on (`soilbin_campaign::scene_run::pool`).
 fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(PyValueError::new_err("threads must be a positive number"));
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| PyValueError::new_err(format!("a pool of {threads:?} threads: {e}")))
+    soilbin_campaign::scene_run::pool(threads).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// Why a run could not be made or finished, carried out of the GIL-free section.

@@ -29,6 +29,9 @@ pub enum SetupError {
     /// The log cannot be created.
     #[error(transparent)]
     Log(#[from] LogError),
+    /// The thread pool asked for cannot be made.
+    #[error("threads: {0}")]
+    Threads(String),
 }
 
 /// The mechanism alone cannot be run.

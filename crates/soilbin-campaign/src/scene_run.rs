@@ -198,6 +198,52 @@ pub struct Outcome {
     pub stopped: Option<RunError>,
 }
 
+/// The pool a run executes on: `threads` workers (default one a core). Install the run on it
+/// (`pool.install(|| …)`) so that the loop itself runs on a worker: the engine's parallel sections
+/// then split work with the pool's own deque instead of being handed over from a thread outside it,
+/// which costs a small scene more in system calls than its physics (docs/performance.md).
+pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, SetupError> {
+    if threads == Some(0) {
+        return Err(SetupError::Threads(
+            "expected a positive number of threads, found 0".into(),
+        ));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| SetupError::Threads(e.to_string()))
+}
+
+impl Outcome {
+    /// One line of what the run did: time, steps, particles, kinetic energy, wall clock, rate, log.
+    pub fn summary(&self) -> String {
+        let r = &self.report;
+        format!(
+            "t = {:.6} s, {} steps, {} particles, kinetic energy {:.4e} J; {:.1} s wall, {:.3e} particle-steps/s; log {} ({} messages, {:.2} MB, {:.2} s writing)",
+            r.time,
+            r.steps,
+            r.particles,
+            r.kinetic_energy,
+            r.wall_clock,
+            r.rate(),
+            self.log.display(),
+            self.messages,
+            self.log_bytes as f64 / 1e6,
+            self.writing_s
+        )
+    }
+
+    /// The soil resistance's extremes and the carrier angles of each, when an arm was in the soil.
+    pub fn peaks_line(&self) -> Option<String> {
+        self.report.peaks.as_ref().map(|p| format!(
+            "soil resistance: Fx {:.3} N at {:.1}° … {:.3} N at {:.1}°; Fy {:.3} N at {:.1}° … {:.3} N at {:.1}°; torque about the planet axis {:.4} N·m at {:.1}° … {:.4} N·m at {:.1}°",
+            p.fx.min, p.fx.min_at_deg, p.fx.max, p.fx.max_at_deg,
+            p.fy.min, p.fy.min_at_deg, p.fy.max, p.fy.max_at_deg,
+            p.torque.min, p.torque.min_at_deg, p.torque.max, p.torque.max_at_deg
+        ))
+    }
+}
+
 impl SceneRun {
     /// Prepares the run: the end time, the log with its metadata, what drives the arm.
     pub fn new(setup: SceneSetup, options: &RunOptions) -> Result<SceneRun, SetupError> {
