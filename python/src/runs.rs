@@ -1,7 +1,8 @@
-//! Runs and trials from Python: the engine runs with the GIL released, on a pool of the threads
-//! asked for; every tenth of a second it takes the GIL back to let Python see signals (Ctrl-C) and
-//! to call the progress callback. An interrupt or an exception raised by the callback stops the
-//! run cleanly between two steps — the log is closed, valid up to there — and is then raised.
+//! Runs and trials from Python: the engine runs with the GIL released, its loop on a worker of a
+//! pool of the threads asked for, while the calling thread (Python's main thread, where signals
+//! arrive) waits and looks at Python's signals every tenth of a second; the worker calls the
+//! progress callback as often. An interrupt or an exception raised by the callback stops the run
+//! cleanly between two steps — the log is closed, valid up to there — and is then raised.
 
 use crate::{scene_error, RunError};
 use pyo3::exceptions::PyValueError;
@@ -13,53 +14,100 @@ use soilbin_campaign::SetupError;
 use soilbin_cosim::{Progress, StopFlag};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// Seconds of wall clock between two visits to Python during a run.
 const VISIT: Duration = Duration::from_millis(100);
 
-/// What runs without the GIL reports when it takes it back.
-struct Watch {
-    stop: StopFlag,
+/// The progress callback, called from the worker that runs the loop.
+pub(crate) struct Watch<'a> {
+    stop: &'a OnceLock<StopFlag>,
     callback: Option<Py<PyAny>>,
     last: Option<Instant>,
     error: Option<PyErr>,
 }
 
-impl Watch {
-    fn new(stop: StopFlag, callback: Option<Py<PyAny>>) -> Watch {
-        Watch {
-            stop,
-            callback,
-            last: None,
-            error: None,
-        }
+impl Watch<'_> {
+    /// Hands over the run's stop flag, for signals and for the callback's exceptions.
+    fn register(&mut self, flag: StopFlag) {
+        let _ = self.stop.set(flag);
     }
 
-    /// Called by the run every few steps: signals and the callback, at most every [`VISIT`].
+    /// Called by the run every few steps: the callback, at most every [`VISIT`]; an exception it
+    /// raises stops the run.
     fn tick(&mut self, p: &Progress) {
+        let Some(cb) = &self.callback else { return };
         if self.error.is_some() || self.last.is_some_and(|t| t.elapsed() < VISIT) {
             return;
         }
         self.last = Some(Instant::now());
-        let callback = &self.callback;
         let res = Python::attach(|py| -> PyResult<()> {
-            py.check_signals()?;
-            if let Some(cb) = callback {
-                let d = PyDict::new(py);
-                d.set_item("steps", p.steps)?;
-                d.set_item("total_steps", p.total_steps)?;
-                d.set_item("time_s", p.time)?;
-                d.set_item("end_s", p.end)?;
-                d.set_item("rate", p.rate)?;
-                cb.call1(py, (d,))?;
-            }
+            let d = PyDict::new(py);
+            d.set_item("steps", p.steps)?;
+            d.set_item("total_steps", p.total_steps)?;
+            d.set_item("time_s", p.time)?;
+            d.set_item("end_s", p.end)?;
+            d.set_item("rate", p.rate)?;
+            cb.call1(py, (d,))?;
             Ok(())
         });
         if let Err(e) = res {
             self.error = Some(e);
-            self.stop.raise();
+            if let Some(f) = self.stop.get() {
+                f.raise();
+            }
         }
+    }
+}
+
+/// Runs `work` on a worker of a pool of `threads` while the calling thread — Python's main thread,
+/// the only one that sees signals — waits without the GIL and looks at Python's signals every
+/// [`VISIT`]. A signal (Ctrl-C) raises the run's stop flag (registered by `work` in its [`Watch`])
+/// and is returned as the error once `work` has finished its log, as is an exception of the
+/// progress callback.
+fn on_pool<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    callback: Option<Py<PyAny>>,
+    work: impl FnOnce(&mut Watch) -> T + Send,
+) -> PyResult<T> {
+    let pool = pool(threads)?;
+    let (tx, rx) = mpsc::channel::<()>();
+    let (out, interrupt, failed) = py.detach(move || {
+        let stop = OnceLock::new();
+        std::thread::scope(|s| {
+            let (stop, pool) = (&stop, &pool);
+            let worker = s.spawn(move || {
+                let mut watch = Watch {
+                    stop,
+                    callback,
+                    last: None,
+                    error: None,
+                };
+                let out = pool.install(|| work(&mut watch));
+                let _ = tx.send(());
+                (out, watch.error)
+            });
+            let mut interrupt: Option<PyErr> = None;
+            while let Err(RecvTimeoutError::Timeout) = rx.recv_timeout(VISIT) {
+                if interrupt.is_none() {
+                    interrupt = Python::attach(|py| py.check_signals()).err();
+                }
+                if let (Some(_), Some(f)) = (&interrupt, stop.get()) {
+                    f.raise();
+                }
+            }
+            let (out, failed) = worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (out, interrupt, failed)
+        })
+    });
+    match interrupt.or(failed) {
+        Some(e) => Err(e),
+        None => Ok(out),
     }
 }
 
@@ -129,39 +177,30 @@ pub fn run<'py>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let set: Vec<(String, f64)> = overrides.unwrap_or_default().into_iter().collect();
-    let pool = pool(threads)?;
-    let (result, watch) = py.detach(move || {
-        let mut watch = Watch::new(StopFlag::default(), progress);
-        let work = || -> Result<Done, Failed> {
-            let setup = open_scene_with(&path, &set).map_err(Failed::Scene)?;
-            let warnings = setup.warnings.clone();
-            let run = SceneRun::new(setup, &RunOptions { out, end })?;
-            watch.stop = run.stop_flag();
-            let o = run
-                .run(&mut |p| watch.tick(p))
-                .map_err(|e| Failed::Other(format!("the log could not be written: {e}")))?;
-            let r = &o.report;
-            Ok(Done {
-                time_s: r.time,
-                steps: r.steps,
-                particles: r.particles,
-                kinetic_energy_j: r.kinetic_energy,
-                wall_s: r.wall_clock,
-                rate: r.rate(),
-                messages: o.messages,
-                log_bytes: o.log_bytes,
-                warnings,
-                stopped: o.stopped.map(|e| e.to_string()),
-                log: o.log,
-            })
-        };
-        let result = pool.install(work);
-        (result, watch)
-    });
+    let result = on_pool(py, threads, progress, |watch| -> Result<Done, Failed> {
+        let setup = open_scene_with(&path, &set).map_err(Failed::Scene)?;
+        let warnings = setup.warnings.clone();
+        let run = SceneRun::new(setup, &RunOptions { out, end })?;
+        watch.register(run.stop_flag());
+        let o = run
+            .run(&mut |p| watch.tick(p))
+            .map_err(|e| Failed::Other(format!("the log could not be written: {e}")))?;
+        let r = &o.report;
+        Ok(Done {
+            time_s: r.time,
+            steps: r.steps,
+            particles: r.particles,
+            kinetic_energy_j: r.kinetic_energy,
+            wall_s: r.wall_clock,
+            rate: r.rate(),
+            messages: o.messages,
+            log_bytes: o.log_bytes,
+            warnings,
+            stopped: o.stopped.map(|e| e.to_string()),
+            log: o.log,
+        })
+    })?;
     let done = result.map_err(|f| f.into_py(py))?;
-    if let Some(e) = watch.error {
-        return Err(e);
-    }
     if let Some(why) = &done.stopped {
         let err = RunError::new_err(format!(
             "{why} (the log {} is valid up to the stop)",
@@ -226,21 +265,12 @@ pub fn trial(
 )> {
     let defs = response_defs(py, &responses)?;
     let set: Vec<(String, f64)> = parameters.into_iter().collect();
-    let pool = pool(threads)?;
-    let (result, watch) = py.detach(move || {
-        let mut watch = Watch::new(StopFlag::default(), progress);
-        let work = || -> Result<_, Failed> {
-            let t = Trial::new(&scene, &set, seed, defs, &out)?;
-            watch.stop = t.stop_flag();
-            Ok(t.run(&mut |p| watch.tick(p))?)
-        };
-        let result = pool.install(work);
-        (result, watch)
-    });
+    let result = on_pool(py, threads, progress, |watch| -> Result<_, Failed> {
+        let t = Trial::new(&scene, &set, seed, defs, &out)?;
+        watch.register(t.stop_flag());
+        Ok(t.run(&mut |p| watch.tick(p))?)
+    })?;
     let o = result.map_err(|f| f.into_py(py))?;
-    if let Some(e) = watch.error {
-        return Err(e);
-    }
     if let Some(why) = &o.stopped {
         return Err(RunError::new_err(format!(
             "{why} (the log {} is valid up to the stop)",

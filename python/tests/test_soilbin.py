@@ -155,7 +155,7 @@ def test_interrupted_run_leaves_a_readable_log(tmp_path):
     log = soilbin.Log(out)
     assert log.damage is None  # closed cleanly, summary and all
     last = log.frame()
-    assert 0.02 < log.checkpoints()[-1]["time_s"] < 0.25
+    assert 0.02 < log.checkpoints()[-1]["time_s"] < 0.2  # the scene ends at 0.25 s
     assert last.positions.shape == (300, 3)
     assert np.isfinite(last.positions).all()
     # the CLI reads it too
@@ -270,4 +270,5 @@ def test_ctrl_c_stops_the_run_and_keeps_the_log(tmp_path):
     assert "interrupted" in rest
     log = soilbin.Log(out)
     assert log.damage is None
-    assert 0.01 < log.checkpoints()[-1]["time_s"] < 1.0
+    # stopped where the signal came, not at the scene's end (1.0 s)
+    assert 0.01 < log.checkpoints()[-1]["time_s"] < 0.5
