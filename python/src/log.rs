@@ -168,18 +168,5 @@ pub fn responses(
             soilbin_campaign::one_trial::TrialError::Scene(s) => crate::scene_error(py, &s),
             other => log_error(other),
         })?;
-    let mut ok = BTreeMap::new();
-    let mut errors = BTreeMap::new();
-    for (name, v) in values {
-        match v {
-            Ok(x) => {
-                ok.insert(name, Some(x));
-            }
-            Err(why) => {
-                ok.insert(name.clone(), None);
-                errors.insert(name, why);
-            }
-        }
-    }
-    Ok((ok, errors))
+    Ok(crate::runs::split(values))
 }

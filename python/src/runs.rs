@@ -277,18 +277,23 @@ pub fn trial(
             o.log.display()
         )));
     }
-    let mut values = BTreeMap::new();
-    let mut errors = BTreeMap::new();
-    for (name, v) in o.responses {
-        match v {
-            Ok(x) => {
-                values.insert(name, Some(x));
-            }
-            Err(why) => {
-                values.insert(name.clone(), None);
-                errors.insert(name, why);
-            }
-        }
-    }
+    let (values, errors) = split(o.responses);
     Ok((values, errors, o.log.display().to_string(), o.wall_s))
+}
+
+/// Response values as Python gets them: name → value (None where it could not be read), and
+/// name → why.
+#[allow(clippy::type_complexity)]
+pub(crate) fn split(
+    values: soilbin_campaign::one_trial::Values,
+) -> (BTreeMap<String, Option<f64>>, BTreeMap<String, String>) {
+    let mut ok = BTreeMap::new();
+    let mut errors = BTreeMap::new();
+    for (name, v) in values {
+        if let Err(why) = &v {
+            errors.insert(name.clone(), why.to_string());
+        }
+        ok.insert(name, v.ok());
+    }
+    (ok, errors)
 }

@@ -4,21 +4,23 @@
 //! Optuna, SciPy). Also the responses of any finished log, read with the scene it records.
 //!
 //! ```no_run
-//! use soilbin_campaign::one_trial::{parse_response, Trial};
+//! use soilbin_campaign::one_trial::{parse_response, Trial, TrialError};
 //! use std::collections::BTreeMap;
 //! use std::path::Path;
+//! # fn main() -> Result<(), TrialError> {
 //! let mut responses = BTreeMap::new();
-//! responses.insert("height".to_string(), parse_response("BedHeight()").unwrap());
+//! responses.insert("height".to_string(), parse_response("BedHeight()")?);
 //! let trial = Trial::new(
 //!     Path::new("scenes/pour-bin.ron"),
 //!     &[("interactions[soil,soil].static_friction".into(), 0.6)],
 //!     3,
 //!     responses,
 //!     Path::new("out/pour-mu0.6-seed3.mcap"),
-//! )
-//! .unwrap();
-//! let done = trial.run(&mut |_| {}).unwrap();
+//! )?;
+//! let done = trial.run(&mut |_| {})?;
 //! println!("{:?}", done.responses["height"]);
+//! # Ok(())
+//! # }
 //! ```
 
 use crate::campaign::responses::{evaluate, ResponseDef, ResponseError, TrialLogs};
@@ -33,7 +35,7 @@ use std::path::{Path, PathBuf};
 pub type Responses = BTreeMap<String, ResponseDef>;
 
 /// Each response's value, or why it could not be read.
-pub type Values = BTreeMap<String, Result<f64, String>>;
+pub type Values = BTreeMap<String, Result<f64, ResponseError>>;
 
 /// Why a trial could not run or a log cannot be measured.
 #[derive(Debug, thiserror::Error)]
@@ -70,7 +72,7 @@ pub struct Trial {
 }
 
 /// What a trial gave.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct TrialOutcome {
     /// Each response's value, or why it could not be read; empty when the run stopped early.
     pub responses: Values,
@@ -149,7 +151,7 @@ fn weights(scene: &Scene) -> (Vec<f64>, f64) {
 fn measure(responses: &Responses, logs: &TrialLogs) -> Values {
     responses
         .iter()
-        .map(|(name, def)| (name.clone(), evaluate(def, logs).map_err(|e| e.to_string())))
+        .map(|(name, def)| (name.clone(), evaluate(def, logs)))
         .collect()
 }
 

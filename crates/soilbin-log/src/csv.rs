@@ -258,7 +258,7 @@ mod tests {
     }
 
     #[test]
-    fn json_columns_are_the_csv_columns() {
+    fn json_columns_are_the_csv_columns() -> Result<(), ExportError> {
         let m = |t: f64, extra: &str| Message {
             topic: "/w".into(),
             schema: String::new(),
@@ -269,10 +269,10 @@ mod tests {
             .into_bytes(),
         };
         let msgs = [m(0.5, ""), m(1.0, ",\"late\":1")];
-        let cols = json_columns(&msgs).unwrap();
+        let cols = json_columns(&msgs)?;
         let names: Vec<&str> = cols.iter().map(|c| c.0.as_str()).collect();
-        let csv = json_to_csv(&msgs).unwrap();
-        assert_eq!(csv.lines().next().unwrap(), names.join(","));
+        let csv = json_to_csv(&msgs)?;
+        assert_eq!(csv.lines().next(), Some(names.join(",").as_str()));
         assert_eq!(
             names,
             [
@@ -293,5 +293,6 @@ mod tests {
             ..m(0.0, "")
         };
         assert!(json_columns(&[bad]).is_err());
+        Ok(())
     }
 }
