@@ -4,6 +4,7 @@ the soil-resistance plot on a transplanting log, GrainLearning's twin experiment
 import importlib.util
 import math
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -45,8 +46,9 @@ def test_campaign_summary(tmp_path):
     g = summary.by_point(df)
     assert len(g) == 8 and (g[("height", "count")] == 1).all()
     out = tmp_path / "s.csv"
-    subprocess.run(["python", str(EXAMPLES / "campaign_summary.py"), str(d), "--csv", str(out)], check=True,
-                   capture_output=True)
+    r = subprocess.run([sys.executable, str(EXAMPLES / "campaign_summary.py"), str(d), "--csv", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
     assert out.read_text().startswith("index,point,seed")
 
 
