@@ -126,7 +126,8 @@ fn sources() -> Vec<PathBuf> {
     files
 }
 
-/// A module a concept: no source file over 600 lines; the CLI under 1,000 lines in all.
+/// A module a concept: no source file over 600 lines; the CLI and the Python extension each under
+/// 1,000 lines in all.
 #[test]
 fn files_stay_modules_and_the_cli_stays_thin() {
     let lines = |p: &Path| std::fs::read_to_string(p).unwrap().lines().count();
@@ -134,20 +135,16 @@ fn files_stay_modules_and_the_cli_stays_thin() {
         let n = lines(&f);
         assert!(n <= 600, "{} has {n} lines (at most 600)", f.display());
     }
-    let mut cli = Vec::new();
-    rust_files(&root().join("src"), &mut cli);
-    let total: usize = cli.iter().map(|f| lines(f)).sum();
-    assert!(
-        total < 1000,
-        "src/ holds {total} lines: logic belongs in the crates"
-    );
-    let mut py = Vec::new();
-    rust_files(&root().join("python/src"), &mut py);
-    let total: usize = py.iter().map(|f| lines(f)).sum();
-    assert!(
-        total < 1000,
-        "python/src holds {total} lines: logic belongs in the crates"
-    );
+    // the faces over the library: the CLI and the Python extension
+    for face in ["src", "python/src"] {
+        let mut files = Vec::new();
+        rust_files(&root().join(face), &mut files);
+        let total: usize = files.iter().map(|f| lines(f)).sum();
+        assert!(
+            total < 1000,
+            "{face}/ holds {total} lines: logic belongs in the crates"
+        );
+    }
 }
 
 /// The lines of every function longer than `limit` in Rust source `text`: from its `fn` to the line
