@@ -1,4 +1,4 @@
-//! The peers' reference soil bed (shared/peers/README.md), built for soilbin: material values, walls,
+//! The peers' reference soil bed (docs/performance.md, "The reference bed"), built for soilbin: material values, walls,
 //! time step and skin exactly as the LAMMPS / LIGGGHTS runs use them. Shared by the bench and the
 //! small-bed example; reads the peers' lattice data file (id type diameter density x y z).
 #![allow(dead_code)]
@@ -53,7 +53,7 @@ pub fn materials(gamma: f64) -> (MaterialSet, MaterialId, MaterialId) {
     (m, soil, wall)
 }
 
-/// Reads a LAMMPS data file written by `tools/make_bed.py`.
+/// Reads a LAMMPS data file written by `benches/peers/make_bed.py`.
 pub fn read_lattice(path: &Path, soil: MaterialId) -> Result<Vec<ParticleSpec>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut out = Vec::new();

@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# Runs LAMMPS and LIGGGHTS on the reference bed (shared/peers, their own inputs), then soilbin's bench on
-# the very same lattice file, one after the other on this machine, and prints soilbin/peer ratios.
+# Runs LAMMPS and LIGGGHTS on the reference bed (their inputs in benches/peers/, the lattice from
+# benches/peers/make_bed.py), then soilbin's bench on the very same lattice file, one after the other
+# on this machine, and prints soilbin/peer ratios. Needs nothing but a clone of soilbin and the codes.
 # usage: benches/peers.sh [5k|45k]      needs: apt-get install -y lammps liggghts; python3
 # REPEAT=N times every timed case, for each code, and keeps the fastest (the machine is shared: single
 # runs move by tens of per cent); each line records the hypervisor's steal during its run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BED=${1:-5k}
-PEERS=${PEERS:-$(cd ../shared/peers && pwd)}
+PEERS=$PWD/benches/peers
 RUNS=${RUNS:-$(mktemp -d)}
 REPEAT=${REPEAT:-1}
 mkdir -p "$RUNS"
@@ -19,7 +20,7 @@ esac
 MPI="mpirun --allow-run-as-root -np"
 OUT=$RUNS/peers.jsonl
 : > "$OUT"
-python3 "$PEERS/tools/make_bed.py" "$RUNS/bed$BED.data" $LX $LY
+python3 "$PEERS/make_bed.py" "$RUNS/bed$BED.data" $LX $LY
 ticks() { awk '/^cpu /{s=0; for(i=2;i<=9;i++) s+=$i; print s, $9}' /proc/stat; }
 loop() { # code np model log ticks_before -> jsonl line from "Loop time of T on P procs for S steps with N atoms"
   local line; line=$(grep -m1 "^Loop time" "$4")
@@ -34,22 +35,22 @@ print(json.dumps({"code": code, "bed": bed, "n": n, "model": model, "threads": i
 PY
 }
 echo "settling with LAMMPS and LIGGGHTS (2 ranks, 20,000 steps)…"
-(cd "$PEERS/lammps" && $MPI 2 lmp -in in.settle -var data "$RUNS/bed$BED.data" -var Lx $LX -var Ly $LY -var gam 0 \
-   -var nsettle 20000 -var out "$RUNS/lmp_bed$BED" -log "$RUNS/lmp_settle.log" -screen none)
-(cd "$PEERS/liggghts" && $MPI 2 liggghts -in in.settle -var data "$RUNS/bed$BED.data" -var Lx $LX -var Ly $LY -var ced 0 \
-   -var nsettle 20000 -var out "$RUNS/lig_bed$BED" -log "$RUNS/lig_settle.log" -screen none)
+(cd "$PEERS/lammps" && $MPI 2 lmp -in in.bed -var settle 1 -var data "$RUNS/bed$BED.data" -var Lx $LX -var Ly $LY \
+   -var gam 0 -var steps 20000 -var out "$RUNS/lmp_bed$BED" -log "$RUNS/lmp_settle.log" -screen none)
+(cd "$PEERS/liggghts" && $MPI 2 liggghts -in in.bed -var settle 1 -var data "$RUNS/bed$BED.data" -var Lx $LX -var Ly $LY \
+   -var ced 0 -var steps 20000 -var out "$RUNS/lig_bed$BED" -log "$RUNS/lig_settle.log" -screen none)
 for rep in $(seq "$REPEAT"); do
 for np in 1 2; do
   for model in coh nocoh; do
     if [ $model = coh ]; then g=1.43; c=4.74e5; else g=0; c=0; fi
     run="lmp"; [ $np -gt 1 ] && run="$MPI $np lmp"
     t0=$(ticks)
-    (cd "$PEERS/lammps" && $run -in in.bench -var in "$RUNS/lmp_bed$BED" -var Lx $LX -var Ly $LY -var gam $g -var nbench $NB \
+    (cd "$PEERS/lammps" && $run -in in.bed -var settle 0 -var out "$RUNS/lmp_bed$BED" -var Lx $LX -var Ly $LY -var gam $g -var steps $NB \
        -log "$RUNS/lmp_$model$np.log" -screen none)
     loop lammps $np $model "$RUNS/lmp_$model$np.log" "$t0"
     run="liggghts"; [ $np -gt 1 ] && run="$MPI $np liggghts"
     t0=$(ticks)
-    (cd "$PEERS/liggghts" && $run -in in.bench -var in "$RUNS/lig_bed$BED" -var Lx $LX -var Ly $LY -var ced $c -var nbench $NB \
+    (cd "$PEERS/liggghts" && $run -in in.bed -var settle 0 -var out "$RUNS/lig_bed$BED" -var Lx $LX -var Ly $LY -var ced $c -var steps $NB \
        -log "$RUNS/lig_$model$np.log" -screen none)
     loop liggghts $np $model "$RUNS/lig_$model$np.log" "$t0"
   done

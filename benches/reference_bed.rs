@@ -1,11 +1,11 @@
-//! The peers' reference soil bed (shared/peers/README.md): settle 20,000 steps without cohesion, then
+//! The peers' reference soil bed (docs/performance.md, "The reference bed"): settle 20,000 steps without cohesion, then
 //! time 2,000 steps (45k) or 6,000 steps (5k) with surface energy 1.43 J/m² and without, at 1 and 2
 //! threads. Prints particle-steps per second, contacts and bytes per particle, and where the time goes;
 //! appends JSON lines to target/bench/reference_bed.jsonl for `benches/ratio.py`.
 //!
 //! `cargo bench --bench reference_bed -- [--bed 5k|45k] [--data DIR] [--settle-steps N] [--steps N]
 //! [--model coh|nocoh] [--rolling Standard|RelativeSpin] [--threads 1|2] [--settled FILE] [--repeat N]`
-//! With `--data DIR`, DIR/bed5k.data and DIR/bed45k.data from `tools/make_bed.py` are read (the peers'
+//! With `--data DIR`, DIR/bed5k.data and DIR/bed45k.data from `benches/peers/make_bed.py` are read (the peers'
 //! exact lattice); otherwise soilbin draws the same lattice with its own generator.
 
 #[path = "bed.rs"]
@@ -70,12 +70,18 @@ fn main() {
             bed::build(particles, lx, ly, 0.0, RollingModel::RelativeSpin).expect("bed");
         // `--settled FILE`: reuse a settled bed written by an earlier run (same code or not: for
         // A/B timing of two builds on the very same state), else settle and write it there
-        let cache = arg("--settled").map(|f| std::path::PathBuf::from(format!("{f}.{name}")));
+        // (FILE.NAME.v5 in the state's layout of checkpoint layout 5; FILE.NAME, written by builds
+        // before it, is read in the older layout)
+        let cache = arg("--settled").map(|f| std::path::PathBuf::from(format!("{f}.{name}.v5")));
+        let legacy = arg("--settled").map(|f| std::path::PathBuf::from(format!("{f}.{name}")));
         let cached = cache.as_ref().and_then(|f| std::fs::read(f).ok());
         let t0 = Instant::now();
         if let Some(bytes) = cached {
             let state: SimState = bincode::deserialize(&bytes).expect("settled bed cache");
             settled.restore(state).expect("restore settled bed");
+        } else if let Some(bytes) = legacy.as_ref().and_then(|f| std::fs::read(f).ok()) {
+            let state: LegacySimState = bincode::deserialize(&bytes).expect("settled bed cache");
+            settled.restore(state.into()).expect("restore settled bed");
         } else {
             settled.run(settle_steps).expect("settle");
             if let Some(f) = &cache {

@@ -7,6 +7,9 @@
 //! Needs LAMMPS (`apt-get install -y lammps`, executable `lmp`): skipped with a message where it is
 //! missing, mandatory where `SOILBIN_REQUIRE_LAMMPS=1` (CI's `.ci/run` installs it and sets it).
 
+mod common;
+
+use common::peer_code;
 use soilbin_scene::lammps::{read_particle_file, ParticleFileFormat};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -24,25 +27,7 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `lmp` when it runs here; `None` (with the reason printed) when it is missing and not required.
-fn lammps() -> Option<&'static str> {
-    let found = Command::new("lmp")
-        .arg("-h")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if found {
-        return Some("lmp");
-    }
-    if std::env::var("SOILBIN_REQUIRE_LAMMPS").is_ok_and(|v| v == "1") {
-        panic!("SOILBIN_REQUIRE_LAMMPS=1 but `lmp` does not run (apt-get install -y lammps)");
-    }
-    eprintln!(
-        "skipped: LAMMPS (`lmp`) is not installed; apt-get install -y lammps to run this test"
-    );
-    None
-}
-
-/// The peers' lattice (tools/make_bed.py's layout: 5.8 mm spacing, ±0.15 mm jitter, radius uniform in
+/// The peers' lattice (benches/peers/make_bed.py layout: 5.8 mm spacing, ±0.15 mm jitter, radius uniform in
 /// 2.25–2.75 mm, density 2650 kg/m³), 12 layers, from a fixed sequence.
 fn write_lattice(path: &Path) -> usize {
     let (s, jit) = (5.8e-3, 0.15e-3);
@@ -169,7 +154,9 @@ fn soilbin_draft(dir: &Path, gamma: f64, ztip: f64) -> f64 {
 /// stiffness 8G*√(R*δ) against LAMMPS's 8G*a under JKR; EPSD rolling against sds).
 #[test]
 fn blade_draft_matches_lammps() {
-    let Some(exe) = lammps() else { return };
+    let Some(exe) = peer_code("lmp", "SOILBIN_REQUIRE_LAMMPS", "lammps") else {
+        return;
+    };
     let dir = std::env::temp_dir().join(format!("soilbin-crosscode-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let lattice = dir.join("lattice.data");

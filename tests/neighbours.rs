@@ -46,7 +46,7 @@ fn pair_list_contains_every_contact_of_a_brute_force_search() {
         let pl = &sim.neighbours().pairs;
         (0..pl.len())
             .map(|k| {
-                let (a, b) = (p.id[pl.first[k] as usize], p.id[pl.second[k] as usize]);
+                let (a, b) = (p.id[pl.first_of(k)], p.id[pl.second[k] as usize]);
                 (a.min(b), a.max(b))
             })
             .collect()
@@ -78,7 +78,7 @@ fn springs_by_id(sim: &Simulation) -> HashMap<(u32, u32), DVec3> {
     (0..pl.len())
         .filter(|&k| pl.history[k].spring != DVec3::ZERO)
         .map(|k| {
-            let (a, b) = (p.id[pl.first[k] as usize], p.id[pl.second[k] as usize]);
+            let (a, b) = (p.id[pl.first_of(k)], p.id[pl.second[k] as usize]);
             // orient as (smaller id relative to larger id)
             let sp = if a < b {
                 pl.history[k].spring

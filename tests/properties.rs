@@ -205,7 +205,7 @@ proptest! {
         let pl = &nb.pairs;
         let mut listed = HashSet::new();
         for k in 0..pl.len() {
-            let (a, b) = (p.id[pl.first[k] as usize], p.id[pl.second[k] as usize]);
+            let (a, b) = (p.id[pl.first_of(k)], p.id[pl.second[k] as usize]);
             prop_assert!(listed.insert((a.min(b), a.max(b))), "pair ({}, {}) listed twice", a, b);
         }
         let mut brute = HashSet::new();

@@ -10,6 +10,10 @@ use soilbin_dem::*;
 use soilbin_log::checkpoint::{self, Names};
 
 fn scene() -> Simulation {
+    scene_with(ContactLaw::default())
+}
+
+fn scene_with(law: ContactLaw) -> Simulation {
     let s = setup(
         Material::from_shear(2500.0, 1.0e7, 0.3).unwrap(),
         interaction(0.5, 0.5, 0.1, 0.3),
@@ -32,6 +36,7 @@ fn scene() -> Simulation {
     let spin = PrescribedMotion::rotation(DVec3::new(0.0, 0.0, 0.005), DVec3::Z, 4.0);
     SimulationBuilder::new(s.mats.clone())
         .gravity(DVec3::new(0.0, 0.0, -9.81))
+        .law(law)
         .wall(Wall::fixed(
             "bin",
             BoxInner::bin(DVec3::new(-0.03, -0.03, 0.0), DVec3::new(0.03, 0.03, 0.1)),
@@ -98,6 +103,51 @@ fn restart_gives_identical_bytes() {
         bytes(&second),
         "restart must be bit-identical"
     );
+}
+
+/// EPSD keeps its rolling springs beside the pair histories (checkpoint layout 5): they are saved,
+/// restored and carried across rebuilds with their orientation, so a restart with springs in
+/// flight still continues to the bit.
+#[test]
+fn restart_with_epsd_springs_gives_identical_bytes() {
+    let law = ContactLaw {
+        rolling: RollingModel::Epsd { damping_ratio: 0.3 },
+        ..ContactLaw::default()
+    };
+    let mut once = scene_with(law);
+    let n = (0.15 / once.dt()) as u64;
+    once.run(2 * n).unwrap();
+    let mut first = scene_with(law);
+    first.run(n).unwrap();
+    let pl = &first.neighbours().pairs;
+    assert_eq!(pl.rolling.len(), pl.len(), "one spring a pair");
+    let loaded = pl.rolling.iter().filter(|m| m.length() > 0.0).count();
+    assert!(loaded >= 3, "springs in flight at T: {loaded}");
+    let saved = bytes(&first);
+    // control: the same restart with the springs dropped ends elsewhere, so the comparison below
+    // sees whether they were carried
+    let mut dropped: SimState = checkpoint::decode(&saved, &Names::default()).unwrap();
+    dropped.neighbours.pairs.rolling.fill(DVec3::ZERO);
+    let mut without = scene_with(law);
+    without.restore(dropped).unwrap();
+    without.run(n).unwrap();
+    drop(first);
+    let mut second = scene_with(law);
+    second
+        .restore(checkpoint::decode(&saved, &Names::default()).unwrap())
+        .unwrap();
+    second.run(n).unwrap();
+    assert!(once.neighbours().rebuilds > 3, "the springs cross rebuilds");
+    assert_eq!(
+        bytes(&once),
+        bytes(&second),
+        "restart must be bit-identical"
+    );
+    assert_ne!(bytes(&once), bytes(&without), "the springs change the run");
+    // the other models hold none
+    let mut standard = scene();
+    standard.run(n).unwrap();
+    assert!(standard.neighbours().pairs.rolling.is_empty());
 }
 
 #[test]

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Bed surface and solid fraction of the last snapshot of LAMMPS-style text dumps (LAMMPS, LIGGGHTS,
 and `soilbin replay LOG --lammps-dump FILE`), columns found by name (x y z, radius or diameter).
-The definitions are the peers' (../shared/peers/tools/bed_stats.py): surface height H = mean over
+The definitions are those of the peers' bed studies (docs/validation.md): surface height H = mean over
 1 cm x 1 cm columns of the column's highest z + r; solid fraction = sphere volume with centre below
 0.8 H over Lx Ly 0.8 H.
 usage: bed_stats.py Lx Ly DUMP...   prints one JSON line per dump."""

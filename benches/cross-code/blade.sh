@@ -10,7 +10,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 HERE=benches/cross-code
-PEERS=${PEERS:-$(cd ../shared/peers 2>/dev/null && pwd || true)}
 RUNS=${RUNS:-target/cross-code/blade}
 NP=${NP:-2}
 LX=0.3; LY=0.16; NZ=26; Y0=0.05; Y1=0.11; VB=0.5; NRUN=${NRUN:-16000}
@@ -18,8 +17,7 @@ mkdir -p "$RUNS"; RUNS=$(cd "$RUNS" && pwd)
 MPI="mpirun --allow-run-as-root -np $NP"
 cargo build --release --quiet
 if [ ! -f "$RUNS/bed.data" ]; then
-  [ -f "$PEERS/tools/make_bed.py" ] || { echo "the peers' tools are not at $PEERS (set PEERS)" >&2; exit 2; }
-  python3 "$PEERS/tools/make_bed.py" "$RUNS/lattice.data" $LX $LY $NZ
+  python3 benches/peers/make_bed.py "$RUNS/lattice.data" $LX $LY $NZ
   (cd $HERE && $MPI lmp -in in.pour -var data "$RUNS/lattice.data" -var Lx $LX -var Ly $LY -var roll sds \
      -var nsettle 20000 -var out "$RUNS/settle" -log "$RUNS/settle.log" -screen none)
   cp "$RUNS/settle.data" "$RUNS/bed.data"

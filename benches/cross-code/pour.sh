@@ -10,14 +10,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 HERE=benches/cross-code
-PEERS=${PEERS:-$(cd ../shared/peers 2>/dev/null && pwd || true)}
 RUNS=${RUNS:-target/cross-code/pour}
 NP=${NP:-2}
 LX=0.3; LY=0.16; NZ=20; NSETTLE=${NSETTLE:-20000}
 mkdir -p "$RUNS"; RUNS=$(cd "$RUNS" && pwd)
 CASES=${*:-"lmp-none lmp-sds lig-none lig-cdt lig-epsd soilbin-none soilbin-Standard soilbin-StandardNoLimiter soilbin-RelativeSpin soilbin-Epsd"}
-[ -f "$PEERS/tools/make_bed.py" ] || { echo "the peers' tools are not at $PEERS (set PEERS)" >&2; exit 2; }
-python3 "$PEERS/tools/make_bed.py" "$RUNS/lattice.data" $LX $LY $NZ
+python3 benches/peers/make_bed.py "$RUNS/lattice.data" $LX $LY $NZ
 MPI="mpirun --allow-run-as-root -np $NP"
 cargo build --release --quiet
 for c in $CASES; do

@@ -3,6 +3,7 @@
 
 use glam::DVec3;
 use soilbin_dem::*;
+use std::process::Command;
 
 /// State of one particle by stable id: (position, velocity, angular velocity).
 pub fn state(sim: &Simulation, id: u32) -> (DVec3, DVec3, DVec3) {
@@ -135,4 +136,22 @@ pub fn lattice(
         }
     }
     out
+}
+
+/// A peer code's executable `exe` (`lmp`, `liggghts`) when it runs here; `None` (with the reason printed) when it is missing and not required.
+pub fn peer_code(exe: &'static str, require: &str, package: &str) -> Option<&'static str> {
+    // `liggghts -h` prints its help and exits 1: a run is one that prints it
+    let runs = Command::new(exe).arg("-h").output().is_ok_and(|o| {
+        String::from_utf8_lossy(&o.stdout)
+            .to_lowercase()
+            .contains("command line options")
+    });
+    if runs {
+        return Some(exe);
+    }
+    if std::env::var(require).is_ok_and(|v| v == "1") {
+        panic!("{require}=1 but `{exe}` does not run (apt-get install -y {package})");
+    }
+    eprintln!("skipped: `{exe}` is not installed; apt-get install -y {package} to run this test");
+    None
 }

@@ -36,6 +36,7 @@
 pub mod calibration;
 pub mod campaign;
 pub mod check;
+pub mod checkpoints;
 pub mod compare;
 pub mod error;
 pub mod info;

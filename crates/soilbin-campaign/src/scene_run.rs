@@ -18,7 +18,7 @@ use crate::plots::soil_resistance_plots;
 use crate::sink::McapSink;
 use soilbin_cosim::{DriveState, Progress, Run, RunError, RunReport, RunState, StopFlag};
 use soilbin_dem::Simulation;
-use soilbin_log::checkpoint::{self, Names};
+use soilbin_log::checkpoint::Names;
 use soilbin_log::{GeometryMesh, PlotError};
 use soilbin_scene::{Built, LoadedScene, Scene, SceneError, Seg};
 use std::path::{Path, PathBuf};
@@ -123,14 +123,9 @@ fn restore(
         ))
     })?;
     let names = checkpoint_names(&ls.scene);
-    let decoded = match checkpoint::version_of(&last.data) {
-        // written before the drive's state was kept: the engine's alone
-        Ok(3) => checkpoint::decode_version(&last.data, &names, 3)
-            .map(|sim| RunState { sim, drive: None }),
-        _ => checkpoint::decode::<RunState>(&last.data, &names),
-    };
     let RunState { sim: state, drive } =
-        decoded.map_err(|e| at(format!("{}: {e}", path.display())))?;
+        crate::checkpoints::decode_run_state(&last.data, Some(&names))
+            .map_err(|e| at(format!("{}: {e}", path.display())))?;
     if state.time >= ls.scene.time.end {
         return Err(SceneError::at(
             &ls.path,

@@ -36,6 +36,27 @@ impl ParticleSpec {
     }
 }
 
+/// The buffers [`Particles::permute`] reorders through: one of each element type, reused for every
+/// array of that type.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PermuteScratch {
+    vectors: Vec<DVec3>,
+    scalars: Vec<f64>,
+    ids: Vec<u32>,
+    materials: Vec<u16>,
+}
+
+impl PermuteScratch {
+    /// Bytes held, from the capacities.
+    pub(crate) fn bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.vectors.capacity() * size_of::<DVec3>()
+            + self.scalars.capacity() * size_of::<f64>()
+            + self.ids.capacity() * size_of::<u32>()
+            + self.materials.capacity() * size_of::<u16>()
+    }
+}
+
 /// All particles, one array per quantity.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Particles {
@@ -149,27 +170,44 @@ impl Particles {
         map
     }
 
-    /// Reorders every array so that new index k holds old index `perm[k]`; `scratch` is reused.
-    pub(crate) fn permute(&mut self, perm: &[u32], scratch: &mut Particles) {
+    /// Reorders every array so that new index k holds old index `perm[k]`; `scratch` is reused
+    /// (one buffer a type, not a second copy of every array).
+    pub(crate) fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         fn apply<T: Copy>(src: &mut Vec<T>, dst: &mut Vec<T>, perm: &[u32]) {
             dst.clear();
             dst.extend(perm.iter().map(|&p| src[p as usize]));
             std::mem::swap(src, dst);
         }
-        apply(&mut self.id, &mut scratch.id, perm);
-        apply(&mut self.position, &mut scratch.position, perm);
-        apply(&mut self.velocity, &mut scratch.velocity, perm);
-        apply(
+        let v = &mut scratch.vectors;
+        apply(&mut self.position, v, perm);
+        apply(&mut self.velocity, v, perm);
+        apply(&mut self.angular_velocity, v, perm);
+        apply(&mut self.force, v, perm);
+        apply(&mut self.torque, v, perm);
+        let s = &mut scratch.scalars;
+        apply(&mut self.radius, s, perm);
+        apply(&mut self.inv_mass, s, perm);
+        apply(&mut self.inv_inertia, s, perm);
+        apply(&mut self.id, &mut scratch.ids, perm);
+        apply(&mut self.material, &mut scratch.materials, perm);
+    }
+
+    /// Gives back what the arrays hold beyond their length (after a state is decoded).
+    pub fn shrink_to_fit(&mut self) {
+        self.id.shrink_to_fit();
+        for v in [
+            &mut self.position,
+            &mut self.velocity,
             &mut self.angular_velocity,
-            &mut scratch.angular_velocity,
-            perm,
-        );
-        apply(&mut self.radius, &mut scratch.radius, perm);
-        apply(&mut self.inv_mass, &mut scratch.inv_mass, perm);
-        apply(&mut self.inv_inertia, &mut scratch.inv_inertia, perm);
-        apply(&mut self.material, &mut scratch.material, perm);
-        apply(&mut self.force, &mut scratch.force, perm);
-        apply(&mut self.torque, &mut scratch.torque, perm);
+            &mut self.force,
+            &mut self.torque,
+        ] {
+            v.shrink_to_fit();
+        }
+        for v in [&mut self.radius, &mut self.inv_mass, &mut self.inv_inertia] {
+            v.shrink_to_fit();
+        }
+        self.material.shrink_to_fit();
     }
 
     /// Bytes held per particle by these arrays.

@@ -10,8 +10,7 @@ use soilbin_campaign::compare::{read_measured, series_stats};
 use soilbin_campaign::mechanism_run::read_soil_csv;
 use soilbin_campaign::scene_run::open_scene;
 use soilbin_cosim::repose::ReposeOptions;
-use soilbin_cosim::{DriveState, RunState};
-use soilbin_log::checkpoint;
+use soilbin_cosim::DriveState;
 use soilbin_log::Message;
 use soilbin_mech::soil::{soil_at, SoilSource};
 use std::fmt::Display;
@@ -188,8 +187,8 @@ pub(crate) fn log(data: &[u8]) -> &'static str {
     else {
         return "read, no checkpoint";
     };
-    let scene = match checkpoint::decode_unchecked::<RunState>(&last.data) {
-        Ok(c) if matches!(c.state.drive, Some(DriveState::TwoWay { .. })) => "restart-twoway.ron",
+    let scene = match soilbin_campaign::checkpoints::decode_run_state(&last.data, None) {
+        Ok(c) if matches!(c.drive, Some(DriveState::TwoWay { .. })) => "restart-twoway.ron",
         Ok(_) => "restart-bed.ron",
         Err(e) => return refused(&e, "read, its checkpoint refused"),
     };

@@ -21,9 +21,11 @@ use serde::{Deserialize, Serialize};
 
 /// Leading bytes of every checkpoint payload.
 pub const MAGIC: &[u8; 8] = b"SBCKPT\0\0";
-/// Layout version; bumped when the layout changes. Version 4 carries the run's state (the engine's
-/// and the drive's), version 3 the engine's alone; both are read ([`version_of`], [`decode_version`]).
-pub const VERSION: u32 = 4;
+/// Layout version; bumped when the layout changes. Version 5 keeps EPSD's rolling springs beside
+/// the pair histories rather than in them; 4 carries the run's state (the engine's and the drive's),
+/// 3 the engine's alone. The older ones are read by [`decode_version`] into the caller's older
+/// types (`soilbin_cosim::checkpoint::decode_run_state` reads all three).
+pub const VERSION: u32 = 5;
 /// Message encoding of `/checkpoint` (the payload's own header carries its version).
 pub const ENCODING: &str = "soilbin.checkpoint";
 
@@ -121,7 +123,8 @@ pub fn decode_unchecked<T: DeserializeOwned>(
     decode_unchecked_version(bytes, VERSION)
 }
 
-fn decode_unchecked_version<T: DeserializeOwned>(
+/// Decodes a payload of layout `version` without checking its names.
+pub fn decode_unchecked_version<T: DeserializeOwned>(
     bytes: &[u8],
     version: u32,
 ) -> Result<Checkpoint<T>, CheckpointError> {

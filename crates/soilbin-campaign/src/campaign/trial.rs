@@ -170,8 +170,8 @@ fn prepare(tdir: &Path) -> Result<(PathBuf, Option<usize>), PlanError> {
     let mut scene = ls.scene.clone();
     // the checkpoint carries the drive's state (the kinematic clock, the multibody): the
     // continuation turns the carrier on from where it was; one written before drive states were
-    // kept cannot, so a trial with a mechanism starts over from it
-    if scene.mechanism.is_some() && version != soilbin_log::checkpoint::VERSION {
+    // kept (layout 3) cannot, so a trial with a mechanism starts over from it
+    if scene.mechanism.is_some() && version < 4 {
         for s in &segs {
             std::fs::remove_file(s).map_err(io(s.clone()))?;
         }

@@ -215,7 +215,8 @@ impl SimulationBuilder {
                 reason: "the Verlet skin must be positive (m)".into(),
             });
         }
-        let nb = Neighbours::new(skin, gap_pair, gap_wall);
+        let mut nb = Neighbours::new(skin, gap_pair, gap_wall);
+        nb.keep_rolling_springs(super::keeps_rolling_springs(&self.law));
         let model = Model {
             materials: self.materials,
             table,

@@ -5,10 +5,12 @@
 
 mod builder;
 mod diagnostics;
+mod legacy;
 mod state;
 
 pub use builder::{BuildPlan, SimulationBuilder, PLANNED_BYTES_PER_PARTICLE};
 pub use diagnostics::Diagnostics;
+pub use legacy::LegacySimState;
 pub use state::{SimState, WallState};
 
 use crate::contact::ContactLaw;
@@ -218,6 +220,7 @@ impl Simulation {
     pub fn set_law(&mut self, law: ContactLaw) -> DemResult<()> {
         law.validate()?;
         self.model.law = law;
+        self.nb.keep_rolling_springs(keeps_rolling_springs(&law));
         self.refresh_reach();
         Ok(())
     }
@@ -424,10 +427,7 @@ impl Simulation {
         let bound = self.model.overlap_bound;
         if pair_peak.relative > bound {
             let k = pair_peak.index;
-            let (i, j) = (
-                self.nb.pairs.first[k] as usize,
-                self.nb.pairs.second[k] as usize,
-            );
+            let (i, j) = (self.nb.pairs.first_of(k), self.nb.pairs.second[k] as usize);
             return Err(self.instability(
                 i,
                 InstabilityCause::Overlap {
@@ -482,7 +482,7 @@ impl Simulation {
             .pairs
             .history
             .iter()
-            .filter(|h| h.radius != 0.0 || h.jkr_root != 0.0)
+            .filter(|h| h.in_contact())
             .count()
     }
 
@@ -496,14 +496,24 @@ impl Simulation {
             .count()
     }
 
-    /// Bytes of engine memory per particle (particle arrays, lists with history, buffers).
+    /// Bytes of engine memory per particle: the particle arrays, the lists with their histories,
+    /// the rebuild's buffers and the rolling-torque sums, as allocated.
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.particles.len().max(1);
-        (Particles::bytes_per_particle() * n + self.nb.bytes()) as f64 / n as f64
+        let rolling = self.rolling.capacity() * std::mem::size_of::<(DVec3, f64)>();
+        (Particles::bytes_per_particle() * n + self.nb.bytes() + rolling) as f64 / n as f64
     }
 
     /// Array index of the particle with stable id `id`.
     pub fn index_of(&self, id: u32) -> Option<usize> {
         self.particles.index_of(id)
     }
+}
+
+/// Whether the law's rolling model keeps a spring per pair (EPSD), which the pair list then holds.
+pub(crate) fn keeps_rolling_springs(law: &ContactLaw) -> bool {
+    matches!(
+        law.rolling,
+        crate::contact::rolling::RollingModel::Epsd { .. }
+    )
 }

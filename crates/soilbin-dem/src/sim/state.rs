@@ -143,11 +143,17 @@ impl Simulation {
         self.steps = state.steps;
         self.particles = state.particles;
         self.nb = state.neighbours;
+        // a decoded state's arrays may hold up to twice their length (serde grows them as it reads)
+        self.nb.shrink_to_fit();
+        self.particles.shrink_to_fit();
+        self.nb
+            .keep_rolling_springs(super::keeps_rolling_springs(&self.model.law));
         self.wall_ref = state.wall_ref;
         self.factory_state = state.factories;
         self.wall_wrench = state.wall_wrench;
         self.feature_forces = state.feature_forces;
         self.rolling = state.rolling;
+        self.rolling.shrink_to_fit();
         self.max_overlap = state.max_overlap;
         for w in &self.walls[self.walls.len() - added..] {
             self.wall_ref.push(w.pose);

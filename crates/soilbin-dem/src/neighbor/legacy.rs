@@ -1,0 +1,60 @@
+//! The lists as checkpoint layouts 3 and 4 saved them: a column of first particles, and the EPSD
+//! rolling spring inside every pair's history. Read, then converted to today's lists.
+
+use super::{Neighbours, PairHistory, PairList, PairOutput, WallContactList};
+use crate::contact::ContactHistory;
+use glam::DVec3;
+use serde::Deserialize;
+
+/// A pair list of layouts 3 and 4 (the same fields in the same order as saved).
+#[derive(Debug, Clone, Deserialize)]
+pub struct LegacyPairList {
+    row_start: Vec<u32>,
+    _first: Vec<u32>,
+    second: Vec<u32>,
+    history: Vec<ContactHistory>,
+    out: Vec<PairOutput>,
+    second_start: Vec<u32>,
+    second_pairs: Vec<u32>,
+}
+
+/// The neighbour lists of layouts 3 and 4.
+#[derive(Debug, Clone, Deserialize)]
+pub struct LegacyNeighbours {
+    skin: f64,
+    gap_pair: f64,
+    gap_wall: f64,
+    pairs: LegacyPairList,
+    walls: WallContactList,
+    x_ref: Vec<DVec3>,
+    rebuilds: u64,
+    cell_size: f64,
+}
+
+impl From<LegacyNeighbours> for Neighbours {
+    fn from(o: LegacyNeighbours) -> Self {
+        let p = o.pairs;
+        // the springs are kept; a restore empties them where the model is not EPSD
+        let rolling = p.history.iter().map(|h| h.rolling).collect();
+        Neighbours {
+            skin: o.skin,
+            gap_pair: o.gap_pair,
+            gap_wall: o.gap_wall,
+            pairs: PairList {
+                row_start: p.row_start,
+                second: p.second,
+                history: p.history.into_iter().map(PairHistory::from).collect(),
+                rolling,
+                out: p.out,
+                row_total: Vec::new(),
+                second_start: p.second_start,
+                second_pairs: p.second_pairs,
+            },
+            walls: o.walls,
+            x_ref: o.x_ref,
+            rebuilds: o.rebuilds,
+            cell_size: o.cell_size,
+            ..Neighbours::default()
+        }
+    }
+}

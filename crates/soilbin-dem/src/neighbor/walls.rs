@@ -1,0 +1,104 @@
+//! The particle–wall candidate list, with the history carried from the old list.
+
+use super::{refill, Neighbours, WallOutput, ROW_CHUNK};
+use crate::contact::ContactHistory;
+use crate::particles::Particles;
+use crate::wall::Wall;
+use rayon::prelude::*;
+
+impl Neighbours {
+    pub(super) fn build_walls(&mut self, p: &Particles, walls: &[Wall]) {
+        let n = p.len();
+        let extra = self.gap_wall + self.skin;
+        let wl = &mut self.walls;
+        refill(&mut wl.start, n + 1, 0);
+        if walls.is_empty() {
+            for v in [&mut wl.particle, &mut wl.feature] {
+                v.clear();
+            }
+            wl.wall.clear();
+            wl.history.clear();
+            wl.out.clear();
+            wl.geometry.clear();
+            return;
+        }
+        wl.start[1..]
+            .par_chunks_mut(ROW_CHUNK)
+            .enumerate()
+            .for_each(|(ch, rows)| {
+                let mut buf = Vec::with_capacity(16);
+                for (k, slot) in rows.iter_mut().enumerate() {
+                    let i = ch * ROW_CHUNK + k;
+                    let mut count = 0;
+                    for w in walls {
+                        buf.clear();
+                        w.candidates(p.position[i], p.radius[i] + extra, &mut buf);
+                        count += buf.len() as u32;
+                    }
+                    *slot = count;
+                }
+            });
+        for i in 0..n {
+            wl.start[i + 1] += wl.start[i];
+        }
+        let total = wl.start[n] as usize;
+        refill(&mut wl.particle, total, 0);
+        refill(&mut wl.wall, total, 0);
+        refill(&mut wl.feature, total, 0);
+        refill(&mut wl.history, total, ContactHistory::default());
+        refill(&mut wl.out, total, WallOutput::default());
+        refill(&mut wl.geometry, total, None);
+        let old = &self.old_walls;
+        let perm = &self.perm;
+        let start = &wl.start;
+        let mut tasks = Vec::with_capacity(n / ROW_CHUNK + 1);
+        {
+            let (mut pa, mut wa, mut fa, mut ha) = (
+                &mut wl.particle[..],
+                &mut wl.wall[..],
+                &mut wl.feature[..],
+                &mut wl.history[..],
+            );
+            for ch in 0..n.div_ceil(ROW_CHUNK) {
+                let r0 = ch * ROW_CHUNK;
+                let r1 = ((ch + 1) * ROW_CHUNK).min(n);
+                let len = (start[r1] - start[r0]) as usize;
+                let (p0, p1) = pa.split_at_mut(len);
+                let (w0, w1) = wa.split_at_mut(len);
+                let (f0, f1) = fa.split_at_mut(len);
+                let (h0, h1) = ha.split_at_mut(len);
+                tasks.push((r0, r1, p0, w0, f0, h0));
+                pa = p1;
+                wa = w1;
+                fa = f1;
+                ha = h1;
+            }
+        }
+        let has_old = !old.start.is_empty();
+        tasks.into_par_iter().for_each(|(r0, r1, pa, wa, fa, ha)| {
+            let mut buf = Vec::with_capacity(16);
+            let mut k = 0;
+            for (i, &old_index) in perm.iter().enumerate().take(r1).skip(r0) {
+                let oi = old_index as usize;
+                for (wi, w) in walls.iter().enumerate() {
+                    buf.clear();
+                    w.candidates(p.position[i], p.radius[i] + extra, &mut buf);
+                    for &feat in &buf {
+                        pa[k] = i as u32;
+                        wa[k] = wi as u16;
+                        fa[k] = feat;
+                        if has_old && oi + 1 < old.start.len() {
+                            for q in old.start[oi] as usize..old.start[oi + 1] as usize {
+                                if old.wall[q] as usize == wi && old.feature[q] == feat {
+                                    ha[k] = old.history[q];
+                                    break;
+                                }
+                            }
+                        }
+                        k += 1;
+                    }
+                }
+            }
+        });
+    }
+}

@@ -1,0 +1,151 @@
+//! The stages of one step. Each is `fn stage(model, state…)` over the data that flows through it.
+//!
+//! Velocity Verlet (contact-model.md §4, LAMMPS `fix nve/sphere`):
+//! 1. [`kick_drift`]: v^{n+½} = v^n + (Δt/2)F^n/m, ω likewise; x^{n+1} = x^n + Δt v^{n+½};
+//! 2. neighbour rebuild when the largest displacement passes skin/2;
+//! 3. [`pair_forces`] and [`wall_forces`] at x^{n+1} with v^{n+½}, ω^{n+½} (each pair once);
+//! 4. [`gather_kick`]: per particle, in a fixed order, Σ pair + wall + gravity, the Standard rolling
+//!    torque, then v^{n+1} = v^{n+½} + (Δt/2)F^{n+1}/m.
+
+mod gather;
+mod pairs;
+mod walls;
+
+pub(crate) use gather::gather_kick;
+pub(crate) use pairs::pair_forces;
+pub(crate) use walls::{wall_forces, wall_wrenches};
+
+use crate::contact::rolling::{standard_torque, standard_torque_unlimited};
+use crate::contact::PairTable;
+use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
+use crate::neighbor::{Neighbours, PairHistory, PairOutput, RowTotal, WallOutput, ROW_CHUNK};
+use crate::particles::Particles;
+use crate::wall::{SurfacePoint, Wall, Wrench};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Immutable numbers every force stage needs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ForceContext<'a> {
+    pub law: &'a ContactLaw,
+    pub table: &'a PairTable,
+    pub dt: f64,
+    pub history_dt: f64,
+}
+
+/// Largest relative overlap found by a force stage, with its contact index.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct OverlapPeak {
+    pub relative: f64,
+    pub index: usize,
+}
+
+impl OverlapPeak {
+    const NONE: OverlapPeak = OverlapPeak {
+        relative: f64::NEG_INFINITY,
+        index: usize::MAX,
+    };
+    fn max(a: OverlapPeak, b: OverlapPeak) -> OverlapPeak {
+        // deterministic: larger overlap, then smaller index
+        if b.relative > a.relative || (b.relative == a.relative && b.index < a.index) {
+            b
+        } else {
+            a
+        }
+    }
+}
+
+/// What the drift found: the largest squared displacement since the last rebuild (NaN if a position
+/// is not finite) and the first particle that moved more than `overlap_bound` of its radius in one step.
+pub(crate) struct Drift {
+    pub disp2: f64,
+    pub runaway: Option<usize>,
+}
+
+/// Stage 1: first half kick and drift. A particle that travels more than `overlap_bound` × R in one
+/// step cannot be resolved by contact (its overlap could pass the bound within the step): the energy
+/// is blowing up, and it is reported.
+pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64, overlap_bound: f64) -> Drift {
+    let half = 0.5 * dt;
+    let Particles {
+        position,
+        velocity,
+        angular_velocity,
+        inv_mass,
+        inv_inertia,
+        force,
+        torque,
+        radius,
+        ..
+    } = p;
+    let (disp2, runaway) = position
+        .par_chunks_mut(ROW_CHUNK)
+        .zip(velocity.par_chunks_mut(ROW_CHUNK))
+        .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
+        .enumerate()
+        .map(|(ch, ((x, v), w))| {
+            let base = ch * ROW_CHUNK;
+            let mut worst: f64 = 0.0;
+            let mut runaway = None;
+            for k in 0..x.len() {
+                let i = base + k;
+                v[k] += half * inv_mass[i] * force[i];
+                w[k] += half * inv_inertia[i] * torque[i];
+                let step = dt * v[k];
+                x[k] += step;
+                let reach = overlap_bound * radius[i];
+                if runaway.is_none() && step.length_squared() > reach * reach {
+                    runaway = Some(i);
+                }
+                let d2 = (x[k] - x_ref[i]).length_squared();
+                worst = if d2.is_nan() { f64::NAN } else { worst.max(d2) };
+            }
+            (worst, runaway)
+        })
+        .reduce(
+            || (0.0, None),
+            |a, b| {
+                let d = if a.0.is_nan() || b.0.is_nan() {
+                    f64::NAN
+                } else {
+                    a.0.max(b.0)
+                };
+                let r = match (a.1, b.1) {
+                    (Some(x), Some(y)) => Some(x.min(y)),
+                    (x, None) => x,
+                    (None, y) => y,
+                };
+                (d, r)
+            },
+        );
+    Drift { disp2, runaway }
+}
+
+/// The slices of a block of rows, cut in two at a contact offset and a row offset.
+trait RowBlock: Send + Sized {
+    fn split_at(self, contacts: usize, rows: usize) -> (Self, Self);
+}
+
+/// Runs `leaf(r0, r1, block)` over rows `r0..r1` of a CSR list (`start`), halving at multiples of
+/// [`ROW_CHUNK`] rows with `rayon::join` until a block has at most that many rows. No allocation;
+/// the split points do not depend on the thread count, and nothing that is summed depends on them.
+/// Returns the largest overlap the leaves found.
+fn over_row_blocks<B: RowBlock, F: Fn(usize, usize, B) -> OverlapPeak + Sync>(
+    r0: usize,
+    r1: usize,
+    start: &[u32],
+    block: B,
+    leaf: &F,
+) -> OverlapPeak {
+    if r1 - r0 > ROW_CHUNK {
+        let mid = r0 + (r1 - r0).div_ceil(2 * ROW_CHUNK) * ROW_CHUNK;
+        let cut = (start[mid] - start[r0]) as usize;
+        let (a, b) = block.split_at(cut, mid - r0);
+        let (pa, pb) = rayon::join(
+            || over_row_blocks(r0, mid, start, a, leaf),
+            || over_row_blocks(mid, r1, start, b, leaf),
+        );
+        return OverlapPeak::max(pa, pb);
+    }
+    leaf(r0, r1, block)
+}

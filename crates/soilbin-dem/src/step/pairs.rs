@@ -1,0 +1,188 @@
+//! Stage 3a, the pair forces, row by row.
+
+use super::*;
+
+/// Stage 3a: every particle pair once, row by row (a row is the pairs whose first particle is i).
+/// The first particle's share is summed over its row in pair order into `row_total[i]`; the second
+/// particle's share is written per pair for the gather. Returns the largest δ / min(R_i, R_j).
+pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours) -> OverlapPeak {
+    let n = p.len();
+    let pl = &mut nb.pairs;
+    pl.row_total.resize(n, RowTotal::default());
+    if n == 0 {
+        return OverlapPeak::NONE;
+    }
+    let rows = PairRows {
+        ctx,
+        p,
+        gap: nb.gap_pair,
+        row_start: &pl.row_start,
+        second: &pl.second,
+    };
+    let block = PairBlock {
+        history: &mut pl.history[..],
+        rolling: &mut pl.rolling[..],
+        out: &mut pl.out[..],
+        total: &mut pl.row_total[..],
+    };
+    over_row_blocks(0, n, &pl.row_start, block, &|r0, r1, b| {
+        rows.block(r0, r1, b)
+    })
+}
+
+/// The pair stage's per-pair and per-row slices of one block of rows.
+struct PairBlock<'a> {
+    history: &'a mut [PairHistory],
+    /// EPSD rolling springs: one a pair, or none at all.
+    rolling: &'a mut [DVec3],
+    out: &'a mut [PairOutput],
+    total: &'a mut [RowTotal],
+}
+
+impl RowBlock for PairBlock<'_> {
+    fn split_at(self, contacts: usize, rows: usize) -> (Self, Self) {
+        let (h0, h1) = self.history.split_at_mut(contacts);
+        let cut = if self.rolling.is_empty() { 0 } else { contacts };
+        let (r0, r1) = self.rolling.split_at_mut(cut);
+        let (o0, o1) = self.out.split_at_mut(contacts);
+        let (t0, t1) = self.total.split_at_mut(rows);
+        (
+            PairBlock {
+                history: h0,
+                rolling: r0,
+                out: o0,
+                total: t0,
+            },
+            PairBlock {
+                history: h1,
+                rolling: r1,
+                out: o1,
+                total: t1,
+            },
+        )
+    }
+}
+
+/// The read-only inputs of [`pair_forces`], one block of rows at a time.
+struct PairRows<'a> {
+    ctx: ForceContext<'a>,
+    p: &'a Particles,
+    gap: f64,
+    row_start: &'a [u32],
+    second: &'a [u32],
+}
+
+impl PairRows<'_> {
+    /// One block of rows `r0..r1`, whose pairs are the given slices.
+    fn block(&self, r0: usize, r1: usize, b: PairBlock) -> OverlapPeak {
+        let base = self.row_start[r0] as usize;
+        let mut peak = OverlapPeak::NONE;
+        let springs = !b.rolling.is_empty();
+        for i in r0..r1 {
+            let (q0, q1) = (
+                self.row_start[i] as usize - base,
+                self.row_start[i + 1] as usize - base,
+            );
+            let rolling = if springs {
+                &mut b.rolling[q0..q1]
+            } else {
+                &mut []
+            };
+            let row = (&mut b.history[q0..q1], rolling, &mut b.out[q0..q1]);
+            b.total[i - r0] = self.row(i, base + q0, row, &mut peak);
+        }
+        peak
+    }
+
+    /// The pairs of particle `i` (global index of the first: `first`); `rolling` is empty unless
+    /// the model keeps EPSD springs.
+    #[inline(always)]
+    fn row(
+        &self,
+        i: usize,
+        first: usize,
+        (hist, rolling, out): (&mut [PairHistory], &mut [DVec3], &mut [PairOutput]),
+        peak: &mut OverlapPeak,
+    ) -> RowTotal {
+        let p = self.p;
+        let ctx = self.ctx;
+        let (xi, ri, vi, wi) = (
+            p.position[i],
+            p.radius[i],
+            p.velocity[i],
+            p.angular_velocity[i],
+        );
+        let (inv_mi, inv_ii, mat_i) = (p.inv_mass[i], p.inv_inertia[i], p.material[i]);
+        let second = &self.second[first..first + hist.len()];
+        let mut acc = RowTotal::default();
+        for k in 0..hist.len() {
+            let j = second[k] as usize;
+            let d = xi - p.position[j];
+            let rj = p.radius[j];
+            let rsum = ri + rj;
+            let r2 = d.length_squared();
+            let h = &mut hist[k];
+            let reach = rsum + self.gap;
+            if r2 >= reach * reach {
+                // an empty history means no contact last step, so its output is already zero (a
+                // rebuild zeroes them all): untouched lines are not written
+                if h.in_contact() {
+                    *h = PairHistory::default();
+                    if let Some(r) = rolling.get_mut(k) {
+                        *r = DVec3::ZERO;
+                    }
+                    out[k] = PairOutput::default();
+                }
+                continue;
+            }
+            let dist = r2.sqrt();
+            // one division for both 1/|d| and R* = R_i R_j / (R_i + R_j)
+            let q = 1.0 / (dist * rsum);
+            let n = d * (rsum * q);
+            let delta = rsum - dist;
+            let r_min = ri.min(rj);
+            if delta > peak.relative * r_min {
+                *peak = OverlapPeak {
+                    relative: delta / r_min,
+                    index: first + k,
+                };
+            }
+            let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+            let wj = p.angular_velocity[j];
+            let input = ContactInput {
+                normal: n,
+                overlap: delta,
+                r_eff: ri * rj * dist * q,
+                m_eff: 1.0 / (inv_mi + p.inv_mass[j]),
+                lever_i: li,
+                lever_j: lj,
+                v_rel: (vi - p.velocity[j]) - (li * wi + lj * wj).cross(n),
+                omega_rel: wi - wj,
+                inv_inertia_sum: inv_ii + p.inv_inertia[j],
+                dt: ctx.dt,
+                history_dt: ctx.history_dt,
+            };
+            let params = ctx.table.get(mat_i, p.material[j]);
+            let mut state = h.with_rolling(rolling.get(k).copied().unwrap_or(DVec3::ZERO));
+            let result = evaluate(ctx.law, params, &input, &mut state);
+            *h = state.into();
+            if let Some(r) = rolling.get_mut(k) {
+                *r = state.rolling;
+            }
+            out[k] = match result {
+                Some(o) => {
+                    acc.force += o.force;
+                    acc.torque += o.torque_i;
+                    acc.rolling += o.rolling_limit_i;
+                    PairOutput {
+                        force: o.force,
+                        torque_j: o.torque_j,
+                        rolling_j: o.rolling_limit_j,
+                    }
+                }
+                None => PairOutput::default(),
+            };
+        }
+        acc
+    }
+}
