@@ -65,6 +65,53 @@ fn check_window(log: &Path) {
     assert!(mean(270.0, 300.0, 1) > 0.0, "Fx resists the backward sweep");
     let state = soilbin_log::read_messages(log, &["/mechanism/state"]).unwrap();
     assert_eq!(state.messages.len(), read.messages.len());
+    check_moments(&read.messages, &state.messages);
+}
+
+/// `/soil_resistance`'s moments about the arm's centre of mass and the claw tip against the moment
+/// about B, transferred with the logged force and arm angle Φ: M_Q = M_B + ((B − Q) × F)·z, where
+/// Q − B = R(Φ) q for the point's place q in the arm frame (the tip (L, 0), the centre of mass the
+/// mass model's `arm_com`; the scenes keep the defaults).
+fn check_moments(resistance: &[soilbin_log::Message], state: &[soilbin_log::Message]) {
+    let length = soilbin_mech::TrainParams::reference().arm_length;
+    let com = soilbin_mech::MassModel::default().arm_com;
+    let mut checked = 0;
+    for (r, s) in resistance.iter().zip(state) {
+        let v = field(
+            r,
+            &[
+                "fx_n",
+                "fy_n",
+                "torque_nm",
+                "torque_com_nm",
+                "torque_tip_nm",
+            ],
+        );
+        let (fx, fy, mb) = (v[0], v[1], v[2]);
+        let phi = field(s, &["arm_angle_deg"])[0].to_radians();
+        let transfer = |q: [f64; 2]| {
+            let (qx, qy) = (
+                q[0] * phi.cos() - q[1] * phi.sin(),
+                q[0] * phi.sin() + q[1] * phi.cos(),
+            );
+            mb - (qx * fy - qy * fx)
+        };
+        let scale = 1e-9 * (fx.hypot(fy) * length + mb.abs() + 1e-6);
+        assert!(
+            (v[3] - transfer(com)).abs() < scale,
+            "{} vs {}",
+            v[3],
+            transfer(com)
+        );
+        assert!(
+            (v[4] - transfer([length, 0.0])).abs() < scale,
+            "{} vs {}",
+            v[4],
+            transfer([length, 0.0])
+        );
+        checked += usize::from(fx.hypot(fy) > 1.0);
+    }
+    assert!(checked > 50, "{checked} loaded samples");
 }
 
 /// Both couplings over the same settled bed: the kinematic arm (the soil's load recorded only) and

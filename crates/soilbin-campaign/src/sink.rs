@@ -149,6 +149,8 @@ impl Sink for McapSink {
             fy_n: r.force[1],
             fz_n: r.force[2],
             torque_nm: r.torque_about_b,
+            torque_com_nm: r.torque_about_com,
+            torque_tip_nm: r.torque_about_tip,
         };
         self.log
             .record("/soil_resistance", time, &rec)

@@ -1,7 +1,7 @@
 //! The arm moved by the analytic kinematics of the gear train at a constant carrier speed, and the
 //! soil's resistance on it in the mechanism's axes.
 
-use crate::frame::{MechanismFrame, SoilResistance};
+use crate::frame::{ArmPoints, MechanismFrame, SoilResistance};
 use glam::{DQuat, DVec3};
 use soilbin_dem::{Pose, Wrench};
 use soilbin_mech::{GearTrain, TrainState};
@@ -19,6 +19,8 @@ pub struct KinematicArm {
     pub start_angle: f64,
     /// The time the carrier is at `start_angle`: the run's start (0, or a restart's time) (s).
     pub start_time: f64,
+    /// The arm's moment points besides B.
+    pub points: ArmPoints,
 }
 
 /// The arm's rigid state for a DEM wall: pose (arm frame: origin B, x towards the tip, z along the
@@ -70,7 +72,7 @@ impl KinematicArm {
     pub fn soil_resistance(&self, wrench: &Wrench, t: f64) -> SoilResistance {
         let st = self.state(t);
         self.frame
-            .soil_resistance(wrench, st.pose.translation, st.carrier)
+            .soil_resistance(wrench, &st.pose, &self.points, st.carrier)
     }
 }
 
@@ -90,6 +92,10 @@ mod tests {
             omega: 240.0 * std::f64::consts::TAU / 60.0,
             start_angle: 200f64.to_radians(),
             start_time: 0.0,
+            points: ArmPoints {
+                com: [0.1, 0.0],
+                tip: [0.2, 0.0],
+            },
         };
         for t in [0.0, 0.01, 0.037, 0.08] {
             let s = arm.state(t);

@@ -16,8 +16,8 @@
 //! whole first interval.
 
 use crate::error::CosimError;
-use crate::frame::MechanismFrame;
 use crate::frame::SoilResistance;
+use crate::frame::{ArmPoints, MechanismFrame};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 use soilbin_dem::{Pose, Simulation, WallId, Wrench};
@@ -191,6 +191,8 @@ pub struct TwoWayArm {
     pub multibody: MultibodyMechanism,
     /// Its plane in the world.
     pub frame: MechanismFrame,
+    /// The arm's moment points besides B.
+    pub points: ArmPoints,
 }
 
 impl TwoWayArm {
@@ -208,7 +210,14 @@ impl TwoWayArm {
     pub fn soil_resistance(&self, wrench: &Wrench) -> SoilResistance {
         let s = self.multibody.state();
         self.frame
-            .soil_resistance(wrench, self.world_point(s.b), s.carrier)
+            .soil_resistance(wrench, &self.arm_pose(), &self.points, s.carrier)
+    }
+
+    /// The arm frame in the world (origin B, x towards the tip).
+    fn arm_pose(&self) -> Pose {
+        let (b, arm_angle, ..) = self.multibody.arm_motion();
+        let rotation = (self.frame.rotation() * DQuat::from_rotation_z(arm_angle)).normalize();
+        Pose::new(rotation, self.world_point(b))
     }
 
     fn world_point(&self, p: DVec3) -> DVec3 {
@@ -218,13 +227,8 @@ impl TwoWayArm {
 
 impl RigidSide for TwoWayArm {
     fn wall_state(&self) -> (Pose, DVec3, DVec3) {
-        let (b, arm_angle, vb, w) = self.multibody.arm_motion();
-        let rotation = (self.frame.rotation() * DQuat::from_rotation_z(arm_angle)).normalize();
-        (
-            Pose::new(rotation, self.world_point(b)),
-            self.world(vb),
-            self.world(w),
-        )
+        let (_, _, vb, w) = self.multibody.arm_motion();
+        (self.arm_pose(), self.world(vb), self.world(w))
     }
 
     fn advance(&mut self, wrench: &Wrench, dt: f64) -> Result<(), CosimError> {

@@ -3,7 +3,7 @@
 
 use crate::error::CosimError;
 use glam::{DMat3, DQuat, DVec3};
-use soilbin_dem::Wrench;
+use soilbin_dem::{Pose, Wrench};
 
 /// The mechanism plane in the world: origin O, in-plane x and up, and the carrier axis, right-handed
 /// (e_x × e_up = e_axis).
@@ -55,16 +55,37 @@ impl MechanismFrame {
         [v.dot(self.e_x), v.dot(self.e_up), v.dot(self.e_axis)]
     }
 
-    /// The soil's resistance from the particles' wrench on the arm, with B at `b` (world) and the
-    /// carrier at angle `carrier` (rad).
-    pub fn soil_resistance(&self, wrench: &Wrench, b: DVec3, carrier: f64) -> SoilResistance {
-        let w = wrench.about(b);
+    /// The soil's resistance from the particles' wrench on the arm, the arm frame at `arm` (origin
+    /// B, x towards the tip, z along the carrier axis), its moment points `points`, the carrier at
+    /// angle `carrier` (rad).
+    pub fn soil_resistance(
+        &self,
+        wrench: &Wrench,
+        arm: &Pose,
+        points: &ArmPoints,
+        carrier: f64,
+    ) -> SoilResistance {
+        let at = |p: [f64; 2]| arm.transform_point(DVec3::new(p[0], p[1], 0.0));
+        let moment = |about: DVec3| wrench.about(about).torque.dot(self.e_axis);
         SoilResistance {
             carrier_angle_deg: carrier.to_degrees().rem_euclid(360.0),
-            force: self.to_plane(w.force),
-            torque_about_b: w.torque.dot(self.e_axis),
+            force: self.to_plane(wrench.force),
+            torque_about_b: moment(arm.translation),
+            torque_about_com: moment(at(points.com)),
+            torque_about_tip: moment(at(points.tip)),
         }
     }
+}
+
+/// The arm's points that `/soil_resistance` takes moments about besides B, in the arm frame
+/// (origin B, x along B→P, y in the plane, metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmPoints {
+    /// The arm's centre of mass (planet, arm, claws and push rod: the mass model's `arm_com`), where
+    /// the reference study applied the soil's force.
+    pub com: [f64; 2],
+    /// The claw tip P, (arm length, 0).
+    pub tip: [f64; 2],
 }
 
 /// `/soil_resistance`: the particles' action on the arm in the mechanism's axes.
@@ -76,4 +97,9 @@ pub struct SoilResistance {
     pub force: [f64; 3],
     /// Moment about the planet axis B, counter-clockwise positive (N·m).
     pub torque_about_b: f64,
+    /// Moment about the axis through the arm's centre of mass, parallel to the carrier axis,
+    /// counter-clockwise positive (N·m).
+    pub torque_about_com: f64,
+    /// Moment about the axis through the claw tip P, likewise (N·m).
+    pub torque_about_tip: f64,
 }

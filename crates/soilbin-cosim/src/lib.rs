@@ -51,7 +51,7 @@ pub use arm::{ArmState, KinematicArm};
 pub use checkpoint::{DriveState, RunState, RunStateRef};
 pub use drive::{ArmDrive, KinematicDrive, NoArm, TwoWayDrive};
 pub use error::{CosimError, DriveError, RunError, SinkError};
-pub use frame::{MechanismFrame, SoilResistance};
+pub use frame::{ArmPoints, MechanismFrame, SoilResistance};
 pub use run::{
     Extremes, Finished, OutputPlan, Progress, ResistancePeaks, Run, RunReport, StopFlag,
 };

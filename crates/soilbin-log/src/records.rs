@@ -174,6 +174,11 @@ pub struct SoilResistanceRecord {
     pub fz_n: f64,
     /// Moment about the planet axis, counter-clockwise positive (N·m).
     pub torque_nm: f64,
+    /// Moment about the axis through the arm's centre of mass, parallel to the carrier axis,
+    /// counter-clockwise positive (N·m).
+    pub torque_com_nm: f64,
+    /// Moment about the axis through the claw tip, likewise (N·m).
+    pub torque_tip_nm: f64,
 }
 
 impl Record for SoilResistanceRecord {
@@ -185,6 +190,8 @@ impl Record for SoilResistanceRecord {
         ("fy_n", "number"),
         ("fz_n", "number"),
         ("torque_nm", "number"),
+        ("torque_com_nm", "number"),
+        ("torque_tip_nm", "number"),
     ];
 }
 

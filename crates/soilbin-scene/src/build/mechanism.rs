@@ -10,7 +10,7 @@ use crate::schema::{CouplingDef, MechanismDef};
 use glam::DVec3;
 use soilbin_cosim::coupling::{Coupling, TwoWayArm};
 use soilbin_cosim::{
-    ArmDrive, CosimError, KinematicArm, KinematicDrive, MechanismFrame, TwoWayDrive,
+    ArmDrive, ArmPoints, CosimError, KinematicArm, KinematicDrive, MechanismFrame, TwoWayDrive,
 };
 use soilbin_dem::{Motion, Wall, WallId};
 use soilbin_mech::MultibodyMechanism;
@@ -54,6 +54,7 @@ impl SceneMechanism {
         let arm = TwoWayArm {
             multibody,
             frame: self.arm.frame,
+            points: self.arm.points,
         };
         Ok(Box::new(TwoWayDrive {
             coupling: Coupling::new(arm, self.wall, tw.every)?,
@@ -111,6 +112,10 @@ pub fn mechanism(
         omega: def.speed_rpm * RPM,
         start_angle: model.start_angle,
         start_time: 0.0,
+        points: ArmPoints {
+            com: model.solver.mass().arm_com,
+            tip: [model.solver.train().params.arm_length, 0.0],
+        },
     };
     let (mesh, _) = soilbin_dem::TriangleMesh::from_triangles(&model.arm_mesh)
         .map_err(|e| ls.err(&[key("mechanism"), key("arm")], e.to_string()))?;
