@@ -205,6 +205,9 @@ pub struct Neighbours {
     pub x_ref: Vec<DVec3>,
     /// Number of rebuilds so far.
     pub rebuilds: u64,
+    /// Number of rebuilds of the wall list alone so far (walls moved, particles did not; not saved).
+    #[serde(skip)]
+    pub wall_rebuilds: u64,
     /// Cell edge of the last rebuild (m).
     pub cell_size: f64,
     /// Whether the pair list holds EPSD rolling springs (set from the model, never saved).
@@ -292,11 +295,31 @@ impl Neighbours {
         new.row_total = take(&mut old.row_total);
         new.second_start = take(&mut old.second_start);
         new.second_pairs = take(&mut old.second_pairs);
+        self.retire_walls();
+    }
+
+    /// Makes the current wall list the old one, as [`Neighbours::retire_lists`] does.
+    fn retire_walls(&mut self) {
+        use std::mem::{swap, take};
         swap(&mut self.walls, &mut self.old_walls);
         let (new, old) = (&mut self.walls, &mut self.old_walls);
         new.particle = take(&mut old.particle);
         new.out = take(&mut old.out);
         new.geometry = take(&mut old.geometry);
+    }
+
+    /// Rebuilds the particle–wall list alone, for walls that moved while every particle stayed
+    /// within half its skin: no reorder, the pair list kept, the wall histories carried. `moved` is
+    /// the particles' largest displacement since the last full rebuild; the candidates reach that
+    /// much further, because until either trigger fires again a particle stays within skin/2 of its
+    /// reference (so within skin/2 + `moved` of where it is now) and a wall within skin/2 of its
+    /// pose now: a relative motion of at most skin + `moved`, all inside the reach.
+    pub fn rebuild_walls(&mut self, p: &Particles, walls: &[Wall], moved: f64) {
+        self.wall_rebuilds += 1;
+        self.retire_walls();
+        self.perm.clear();
+        self.perm.extend(0..p.len() as u32);
+        self.build_walls(p, walls, moved);
     }
 
     /// Whether the pair list keeps an EPSD rolling spring for each pair: sizes [`PairList::rolling`]
@@ -427,7 +450,7 @@ impl Neighbours {
         self.x_ref.extend_from_slice(&p.position);
 
         self.build_pairs(p, grid);
-        self.build_walls(p, walls);
+        self.build_walls(p, walls, 0.0);
     }
 
     /// Bytes held by the neighbour structures (the current lists, the old lists' carried part and

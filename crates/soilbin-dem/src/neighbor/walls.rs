@@ -7,9 +7,10 @@ use crate::wall::Wall;
 use rayon::prelude::*;
 
 impl Neighbours {
-    pub(super) fn build_walls(&mut self, p: &Particles, walls: &[Wall]) {
+    /// The wall list, its candidates within R + the JKR reach + the skin + `margin` of a wall.
+    pub(super) fn build_walls(&mut self, p: &Particles, walls: &[Wall], margin: f64) {
         let n = p.len();
-        let extra = self.gap_wall + self.skin;
+        let extra = self.gap_wall + self.skin + margin;
         let wl = &mut self.walls;
         refill(&mut wl.start, n + 1, 0);
         if walls.is_empty() {

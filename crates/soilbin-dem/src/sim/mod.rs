@@ -369,8 +369,14 @@ impl Simulation {
             return Err(self.instability(i, InstabilityCause::Runaway { speed, limit }));
         }
         self.move_walls(self.time, dt);
-        if disp2 > self.nb.trigger_squared() || self.walls_moved() {
+        if disp2 > self.nb.trigger_squared() {
             self.rebuild_neighbours();
+        } else if self.walls_moved() {
+            // a tool moving through a resting bed: its list alone, not the particles' sort and pairs
+            self.nb
+                .rebuild_walls(&self.particles, &self.walls, disp2.sqrt());
+            self.wall_ref.clear();
+            self.wall_ref.extend(self.walls.iter().map(|w| w.pose));
         }
         self.times.rebuild += t1.elapsed();
         self.evaluate_forces(dt)
