@@ -65,7 +65,8 @@ def test_plot_of_a_transplanting_log(tmp_path):
 
 def test_grainlearning_twin_moves_toward_the_known_point():
     """Reduced and seeded: 6 samples, 2 iterations. The targets are soilbin's own responses at
-    (0.05 J/m^2, 0.25); the filter's estimate after the second iteration must lie nearer that point
+    (0.05 J/m^2, 0.25); the filter's last estimate (after the second iteration, or the first where
+    it stops there) must lie nearer that point
     (range-normalised distance) than the prior's mean does, and nearer than half the prior box's
     diagonal."""
     gl = example("grainlearning_repose")
@@ -76,7 +77,9 @@ def test_grainlearning_twin_moves_toward_the_known_point():
     lines = []
     history = gl.calibrate(targets, param_min=lo, param_max=hi, samples=6, iterations=2, seed=1,
                            random_state=0, log=lines.append)
-    assert len(history) == 2 and len(lines) == 14  # 6 samples and the estimate, twice
+    # GrainLearning ends early when its stopping criterion (the likelihood's sigma) is met: one or
+    # two iterations, each 6 samples and the estimate
+    assert len(history) in (1, 2) and len(lines) == 7 * len(history), (len(history), len(lines))
     norm = lambda p: np.linalg.norm((np.asarray(p) - truth) / (hi - lo))  # noqa: E731
     prior_mean = np.mean(history[0]["params"], axis=0)
     final = history[-1]["estimate"]
