@@ -19,20 +19,7 @@ fn scene_with(law: ContactLaw) -> Simulation {
         interaction(0.5, 0.5, 0.1, 0.3),
     );
     // a paddle (two triangles) turning in the pour, a floor, and a pour by rate
-    let paddle = TriangleMesh::from_triangles(&[
-        [
-            DVec3::new(-0.02, 0.0, 0.0),
-            DVec3::new(0.02, 0.0, 0.0),
-            DVec3::new(0.02, 0.0, 0.01),
-        ],
-        [
-            DVec3::new(-0.02, 0.0, 0.0),
-            DVec3::new(0.02, 0.0, 0.01),
-            DVec3::new(-0.02, 0.0, 0.01),
-        ],
-    ])
-    .unwrap()
-    .0;
+    let paddle = paddle(0.01);
     let spin = PrescribedMotion::rotation(DVec3::new(0.0, 0.0, 0.005), DVec3::Z, 4.0);
     SimulationBuilder::new(s.mats.clone())
         .gravity(DVec3::new(0.0, 0.0, -9.81))

@@ -14,20 +14,7 @@ fn scene() -> Simulation {
         Material::from_shear(2500.0, 1.0e7, 0.3).unwrap(),
         interaction(0.5, 0.5, 0.1, 0.3),
     );
-    let paddle = TriangleMesh::from_triangles(&[
-        [
-            DVec3::new(-0.02, 0.0, 0.0),
-            DVec3::new(0.02, 0.0, 0.0),
-            DVec3::new(0.02, 0.0, 0.012),
-        ],
-        [
-            DVec3::new(-0.02, 0.0, 0.0),
-            DVec3::new(0.02, 0.0, 0.012),
-            DVec3::new(-0.02, 0.0, 0.012),
-        ],
-    ])
-    .unwrap()
-    .0;
+    let paddle = paddle(0.012);
     // still while the bed settles, then turning in it: its tip outruns the spheres it stirs
     let spin =
         PrescribedMotion::rotation(DVec3::new(0.0, 0.0, 0.005), DVec3::Z, 20.0).between(0.15, 1.0);

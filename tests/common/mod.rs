@@ -155,3 +155,22 @@ pub fn peer_code(exe: &'static str, require: &str, package: &str) -> Option<&'st
     eprintln!("skipped: `{exe}` is not installed; apt-get install -y {package} to run this test");
     None
 }
+
+/// A vertical paddle of two triangles in the x–z plane: 40 mm wide (x from −20 to 20 mm), `height`
+/// tall from z = 0.
+pub fn paddle(height: f64) -> TriangleMesh {
+    TriangleMesh::from_triangles(&[
+        [
+            DVec3::new(-0.02, 0.0, 0.0),
+            DVec3::new(0.02, 0.0, 0.0),
+            DVec3::new(0.02, 0.0, height),
+        ],
+        [
+            DVec3::new(-0.02, 0.0, 0.0),
+            DVec3::new(0.02, 0.0, height),
+            DVec3::new(-0.02, 0.0, height),
+        ],
+    ])
+    .unwrap()
+    .0
+}

@@ -269,6 +269,12 @@ impl Simulation {
     /// Call after moving particles or walls by more than half the skin between steps.
     pub fn rebuild_neighbours(&mut self) {
         self.nb.rebuild(&mut self.particles, &self.walls);
+        self.note_wall_poses();
+    }
+
+    /// The walls' poses at a rebuild of their lists, against which [`Simulation::walls_moved`]
+    /// measures.
+    fn note_wall_poses(&mut self) {
         self.wall_ref.clear();
         self.wall_ref.extend(self.walls.iter().map(|w| w.pose));
     }
@@ -375,8 +381,7 @@ impl Simulation {
             // a tool moving through a resting bed: its list alone, not the particles' sort and pairs
             self.nb
                 .rebuild_walls(&self.particles, &self.walls, disp2.sqrt());
-            self.wall_ref.clear();
-            self.wall_ref.extend(self.walls.iter().map(|w| w.pose));
+            self.note_wall_poses();
         }
         self.times.rebuild += t1.elapsed();
         self.evaluate_forces(dt)
