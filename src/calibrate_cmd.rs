@@ -1,5 +1,5 @@
-//! `soilbin calibrate CAMPAIGN.ron`: the surface-energy calibration on this machine, with a progress
-//! bar over the campaign's simulated time.
+//! `soilbin calibrate CAMPAIGN.ron`: the surface-energy calibration on this machine, its trials a
+//! campaign directory in the output folder, with a progress bar over the trials.
 
 use crate::CliError;
 use soilbin_campaign::calibration::file::load_campaign;
@@ -7,14 +7,18 @@ use soilbin_campaign::calibration::report::summary;
 use soilbin_campaign::calibration::run_campaign;
 use std::path::Path;
 
-/// `soilbin calibrate CAMPAIGN`.
-pub fn calibrate(campaign: &Path, quiet: bool) -> Result<(), CliError> {
+/// `soilbin calibrate CAMPAIGN [--slurm …]`.
+pub fn calibrate(
+    campaign: &Path,
+    quiet: bool,
+    slurm: Option<crate::campaign_cmd::SlurmArgs>,
+) -> Result<(), CliError> {
     let c = load_campaign(campaign).map_err(CliError::scene)?;
-    let bar = crate::progress_bar(quiet, "trials of the campaign (simulated time, at most)");
-    // microseconds of simulated time
-    let o = run_campaign(&c, &|done, planned| {
-        bar.set_length((planned * 1e6) as u64);
-        bar.set_position((done * 1e6) as u64);
+    let slurm = slurm.map(|a| a.options()).transpose()?;
+    let bar = crate::progress_bar(quiet, "trials of the calibration (as planned so far)");
+    let o = run_campaign(&c, slurm, &|done, planned| {
+        bar.set_length(planned as u64);
+        bar.set_position(done as u64);
     })
     .map_err(CliError::failed)?;
     bar.finish_and_clear();
@@ -23,7 +27,7 @@ pub fn calibrate(campaign: &Path, quiet: bool) -> Result<(), CliError> {
         println!("wrote {}", f.display());
     }
     println!(
-        "{} trial scenes and logs in {}",
+        "{} trials in the campaign directory {} (`soilbin campaign status` reads it; a rerun finds them done)",
         o.calibration.trials.len(),
         c.output_dir().display()
     );

@@ -4,10 +4,40 @@ use crate::CliError;
 use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
-    analysis::analyse, load_campaign_file, plan, plan::preflight, plan::verify, run_all, run_trial,
-    status, TrialState,
+    analysis::analyse, load_campaign_file, plan, plan::preflight, plan::verify_calibrated, run_all,
+    run_trial, status, TrialState,
 };
 use std::path::PathBuf;
+
+/// How a Slurm job array is asked for (`campaign submit`, `calibrate --slurm`).
+#[derive(clap::Args)]
+pub struct SlurmArgs {
+    /// The partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// The time limit of a task (e.g. 02:00:00).
+    #[arg(long)]
+    time: Option<String>,
+    /// Cores a task (the trial's threads).
+    #[arg(long, default_value_t = 1)]
+    cpus_per_task: u32,
+    /// At most this many tasks at once.
+    #[arg(long)]
+    max_running: Option<u32>,
+}
+
+impl SlurmArgs {
+    /// The options, the tasks running this very binary.
+    pub fn options(self) -> Result<SlurmOptions, CliError> {
+        Ok(SlurmOptions {
+            partition: self.partition,
+            time: self.time,
+            cpus_per_task: self.cpus_per_task,
+            max_running: self.max_running,
+            binary: std::env::current_exe().map_err(CliError::failed)?,
+        })
+    }
+}
 
 /// What to do with a campaign.
 #[derive(Subcommand)]
@@ -52,18 +82,8 @@ pub enum Action {
         /// Submit to Slurm (`sbatch`); the only scheduler there is.
         #[arg(long)]
         slurm: bool,
-        /// The partition.
-        #[arg(long)]
-        partition: Option<String>,
-        /// The time limit of a task (e.g. 02:00:00).
-        #[arg(long)]
-        time: Option<String>,
-        /// Cores a task (the trial's threads).
-        #[arg(long, default_value_t = 1)]
-        cpus_per_task: u32,
-        /// At most this many tasks at once.
-        #[arg(long)]
-        max_running: Option<u32>,
+        #[command(flatten)]
+        array: SlurmArgs,
         /// Write the sbatch script only.
         #[arg(long)]
         dry_run: bool,
@@ -141,10 +161,7 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
         Action::Submit {
             dir,
             slurm,
-            partition,
-            time,
-            cpus_per_task,
-            max_running,
+            array,
             dry_run,
         } => {
             if !slurm {
@@ -152,15 +169,7 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
                     "say --slurm: campaigns are submitted to Slurm as job arrays",
                 ));
             }
-            let binary = std::env::current_exe().map_err(CliError::failed)?;
-            let o = SlurmOptions {
-                partition,
-                time,
-                cpus_per_task,
-                max_running,
-                binary,
-            };
-            submit_array(&dir, &o, dry_run)?;
+            submit_array(&dir, &array.options()?, dry_run)?;
         }
         Action::Status { dir } => {
             print!("{}", status(&dir).map_err(CliError::input)?.report());
@@ -184,19 +193,7 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
             }
         }
         Action::Verify { dir, seeds } => {
-            let p = dir.join("analysis/calibrated.json");
-            let text = std::fs::read_to_string(&p).map_err(|e| {
-                CliError::input(format!(
-                    "{}: {e} (run `soilbin campaign analyse` on a calibration first)",
-                    p.display()
-                ))
-            })?;
-            let v: serde_json::Value = serde_json::from_str(&text).map_err(CliError::input)?;
-            let values: Vec<f64> = v["values"]
-                .as_array()
-                .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-                .unwrap_or_default();
-            let added = verify(&dir, &values, seeds).map_err(CliError::failed)?;
+            let (values, added) = verify_calibrated(&dir, seeds).map_err(CliError::input)?;
             println!(
                 "{} verification trials added at {values:?} ({} … {}); run them with `soilbin campaign run {}`",
                 added.len(),
@@ -228,14 +225,7 @@ fn run(
     })
     .map_err(CliError::failed)?;
     bar.finish_and_clear();
-    println!(
-            "{} trials run now ({} resumed from a checkpoint), {} done before, {} held by another runner, {} failed",
-            s.ran,
-            s.resumed,
-            s.done_before,
-            s.busy,
-            s.failed.len()
-        );
+    println!("{}", s.report());
     for (id, why) in &s.failed {
         eprintln!("trial {id} failed: {why}");
     }

@@ -134,13 +134,19 @@ enum Command {
         study_axes: bool,
     },
     /// Calibrate the soil's surface energy against the lab's angle of repose: funnel trials at each
-    /// level and seed in parallel, fit, bracket, inversion, verification (spec soil-and-repose §3).
+    /// level and seed, fit, bracket, inversion, verification (spec soil-and-repose §3); the trials a
+    /// campaign directory in the output folder, run here or as Slurm job arrays.
     Calibrate {
         /// The campaign file (e.g. calibration/sweet-potato-soil.ron).
         campaign: PathBuf,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Run each round of trials as a Slurm job array, waited for (`sbatch --wait`).
+        #[arg(long)]
+        slurm: bool,
+        #[command(flatten)]
+        array: campaign_cmd::SlurmArgs,
     },
     /// Campaigns of many trials: plan them from a campaign file, run them here or as a Slurm job
     /// array, see where they stand, analyse their responses.
@@ -277,7 +283,12 @@ fn dispatch(command: Command) -> Result<(), CliError> {
             pairs,
             study_axes,
         } => mechanism_cmd::compare(&measured, &log, &plot, (&pairs, study_axes)),
-        Command::Calibrate { campaign, quiet } => calibrate_cmd::calibrate(&campaign, quiet),
+        Command::Calibrate {
+            campaign,
+            quiet,
+            slurm,
+            array,
+        } => calibrate_cmd::calibrate(&campaign, quiet, slurm.then_some(array)),
         Command::Campaign { action } => campaign_cmd::campaign(action),
         Command::Validate {
             what:

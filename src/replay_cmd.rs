@@ -2,7 +2,8 @@
 //! dump, and the angle of repose of its heap.
 
 use crate::CliError;
-use soilbin_campaign::campaign::responses::{repose_of_log, ResponseError};
+use soilbin_campaign::campaign::heap::repose_of_log;
+use soilbin_campaign::campaign::responses::ResponseError;
 use soilbin_cosim::repose::ReposeOptions;
 use std::path::{Path, PathBuf};
 

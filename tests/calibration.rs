@@ -71,22 +71,46 @@ fn reduced_campaign_brackets_and_inverts() {
         gamma > lo && gamma < hi,
         "calibrated {gamma} J/m² outside the measured {lo}–{hi}"
     );
-    // every trial: its scene and a log holding particle frames
-    let logs: Vec<PathBuf> = std::fs::read_dir(&folder)
+    // the output folder is a campaign directory: every trial its scene and a log holding frames
+    let st = Command::new(bin())
+        .args(["campaign", "status", folder.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let status = String::from_utf8_lossy(&st.stdout);
+    let trials = csv.lines().count() - 1;
+    assert!(
+        status.contains(&format!("{trials} trials: {trials} done")),
+        "{status}"
+    );
+    let logs: Vec<PathBuf> = std::fs::read_dir(folder.join("trials"))
         .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .map(|e| e.unwrap().path().join("trial.mcap"))
         .collect();
-    assert!(logs.len() > levels.len(), "{} logs", logs.len());
+    assert_eq!(logs.len(), trials);
     for l in &logs {
-        assert!(l.with_extension("ron").exists(), "{}", l.display());
+        assert!(l.with_file_name("scene.ron").exists(), "{}", l.display());
         let s = soilbin_log::read_summary(l).unwrap();
         assert!(
             s.topics.iter().any(|t| t.0 == "/particles" && t.2 >= 2),
             "{}",
             l.display()
         );
+        assert_eq!(s.metadata["rest"]["at_rest"], "true", "{}", l.display());
     }
+    // run again: every trial is found done, none is rerun, the answer is the same
+    let again = Command::new(bin())
+        .args(["calibrate", campaign.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    let again = String::from_utf8_lossy(&again.stdout);
+    assert!(
+        again.contains(&format!("calibrated surface energy {gamma} ")),
+        "{again}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(folder.join("trials.csv")).unwrap(),
+        csv
+    );
     // the material file carries the value
     let mat = folder.join("ci-reduced-calibrated.ron");
     let text = std::fs::read_to_string(&mat).unwrap();
@@ -163,4 +187,67 @@ fn shipped_calibration_campaigns_check() {
             "{name}"
         );
     }
+}
+
+/// The funnel trial's stopping rule survives a restart (what lets a killed calibration trial
+/// resume): run to rest straight, and stopped 0.2 s before that point — inside the window of rest
+/// the rule looks back over — then continued from the checkpoint, the trial stops at the same step
+/// and ends in the same checkpoint, bit for bit. The rule's checks travel in the checkpoint; without
+/// them the continued run would need a further window of rest and stop later.
+#[test]
+fn a_funnel_trial_restarted_stops_where_the_straight_one_does() {
+    use soilbin_campaign::scene_run::{open_scene, RunOptions, SceneRun};
+    let dir = std::env::temp_dir().join(format!("soilbin-rest-restart-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let c = soilbin_campaign::calibration::file::load_campaign(&campaign_in(&dir, |t| t)).unwrap();
+    let write = |name: &str, edit: &dyn Fn(&mut soilbin_scene::Scene)| {
+        let mut scene =
+            soilbin_campaign::calibration::funnel::trial_scene(&c, 0.0, 1, &format!("{name}.mcap"));
+        edit(&mut scene);
+        let p = dir.join(format!("{name}.ron"));
+        std::fs::write(&p, ron::ser::to_string(&scene).unwrap()).unwrap();
+        p
+    };
+    let run = |path: &Path, end: Option<f64>| {
+        let setup = open_scene(path).unwrap_or_else(|e| panic!("{e}"));
+        let options = RunOptions { out: None, end };
+        let o = SceneRun::new(setup, &options)
+            .unwrap()
+            .run(&mut |_| {})
+            .unwrap();
+        assert!(o.stopped.is_none(), "{:?}", o.stopped);
+        o
+    };
+    let last_checkpoint = |log: &Path| {
+        soilbin_log::read_messages(log, &["/checkpoint"])
+            .unwrap()
+            .messages
+            .last()
+            .unwrap()
+            .data
+            .clone()
+    };
+    let straight = run(&write("straight", &|_| {}), None);
+    let max_time = c.def.trial.max_time;
+    assert!(
+        straight.report.at_rest && straight.report.time < max_time - 0.5,
+        "the reduced trial comes to rest well before {max_time} s: {:?}",
+        straight.report.time
+    );
+    let cut = straight.report.time - 0.2;
+    let first = run(&write("first", &|_| {}), Some(cut));
+    assert!(!first.report.at_rest && first.report.time < straight.report.time);
+    let second = run(
+        &write("second", &|s| s.start_from = Some("first.mcap".into())),
+        None,
+    );
+    assert!(second.report.at_rest);
+    assert_eq!(
+        second.report.steps, straight.report.steps,
+        "stopped at another step"
+    );
+    assert!(
+        last_checkpoint(&second.log) == last_checkpoint(&straight.log),
+        "the continued trial ends in another state"
+    );
 }

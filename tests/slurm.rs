@@ -84,15 +84,24 @@ fn job_records(job: &str) -> Vec<String> {
         .collect()
 }
 
+/// True when a cluster answers; false (the test skipped, said so) when none does and none is
+/// required.
+fn cluster_or_skip() -> bool {
+    if slurm_up() {
+        return true;
+    }
+    let required = std::env::var("SOILBIN_REQUIRE_SLURM").is_ok_and(|v| v == "1");
+    assert!(
+        !required,
+        "SOILBIN_REQUIRE_SLURM=1 but no Slurm cluster answers sinfo"
+    );
+    eprintln!("skipped: no Slurm cluster answers sinfo (start one with .ci/slurm-up.sh)");
+    false
+}
+
 #[test]
 fn a_job_array_with_a_cancelled_task_gives_the_local_answer() {
-    if !slurm_up() {
-        let required = std::env::var("SOILBIN_REQUIRE_SLURM").is_ok_and(|v| v == "1");
-        assert!(
-            !required,
-            "SOILBIN_REQUIRE_SLURM=1 but no Slurm cluster answers sinfo"
-        );
-        eprintln!("skipped: no Slurm cluster answers sinfo (start one with .ci/slurm-up.sh)");
+    if !cluster_or_skip() {
         return;
     }
     let root = temp_dir("slurm");
@@ -166,4 +175,62 @@ fn a_job_array_with_a_cancelled_task_gives_the_local_answer() {
     for r in job_records(&job).iter().chain(&job_records(&again)) {
         println!("{r}");
     }
+}
+
+/// `soilbin calibrate --slurm`: the reduced calibration's rounds (three levels, then the
+/// verification) each a job array waited for; its trials, fit and calibrated value equal those of
+/// the same calibration run here, bit for bit (the wall-clock columns aside).
+#[test]
+fn a_calibration_on_slurm_gives_the_local_answer() {
+    if !cluster_or_skip() {
+        return;
+    }
+    let root = temp_dir("slurm-calibration");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(repo.join("calibration/ci-reduced.ron"))
+        .unwrap()
+        .replace(
+            "\"../scenes/materials/soil.ron\"",
+            &format!("{:?}", repo.join("scenes/materials/soil.ron")),
+        );
+    let mut csv = Vec::new();
+    for (name, extra) in [
+        ("local", vec![]),
+        ("array", vec!["--slurm", "--max-running", "2"]),
+    ] {
+        let file = root.join(format!("{name}.ron"));
+        let out = root.join(name);
+        std::fs::write(
+            &file,
+            text.replace("\"../out/calibration/ci-reduced\"", &format!("{out:?}")),
+        )
+        .unwrap();
+        let mut args = vec!["calibrate", file.to_str().unwrap(), "--quiet"];
+        args.extend(extra);
+        let o = soilbin(&args);
+        println!("{name}: {}", String::from_utf8_lossy(&o.stdout));
+        let table = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+        // every column but the wall-clock ones (wall_s, particle_steps_per_s)
+        let cols: Vec<String> = table
+            .lines()
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                [&c[..13], &c[15..]].concat().join(",")
+            })
+            .collect();
+        csv.push(cols);
+    }
+    assert!(csv[0].len() >= 4, "{:?}", csv[0]);
+    assert_eq!(
+        csv[0], csv[1],
+        "the array's trials differ from the local ones"
+    );
+    let st = soilbin(&["campaign", "status", root.join("array").to_str().unwrap()]);
+    let st = String::from_utf8_lossy(&st.stdout).to_string();
+    assert!(
+        st.contains(&format!("{0} trials: {0} done", csv[1].len() - 1)),
+        "{st}"
+    );
+    let scripts = std::fs::read_to_string(root.join("array/slurm/campaign.sbatch")).unwrap();
+    assert!(scripts.contains("#SBATCH --array="), "{scripts}");
 }

@@ -15,8 +15,16 @@ struct LegacyRunState {
     drive: Option<DriveState>,
 }
 
-/// Decodes a `/checkpoint` payload of any layout this build reads — 5 (today's), 4 (the engine's
-/// lists before the EPSD spring left the pair history) and 3 (without the drive's state) — and,
+/// A [`RunState`] of checkpoint layout 5 (before the rest rule's state).
+#[derive(Debug, Deserialize)]
+struct RunStateV5 {
+    sim: soilbin_dem::SimState,
+    drive: Option<DriveState>,
+}
+
+/// Decodes a `/checkpoint` payload of any layout this build reads — 6 (today's), 5 (before the rest
+/// rule's state), 4 (the engine's lists before the EPSD spring left the pair history) and 3 (without
+/// the drive's state) — and,
 /// with `names`, checks it against the scene's.
 pub fn decode_run_state(bytes: &[u8], names: Option<&Names>) -> Result<RunState, CheckpointError> {
     fn any<T: DeserializeOwned>(
@@ -33,10 +41,17 @@ pub fn decode_run_state(bytes: &[u8], names: Option<&Names>) -> Result<RunState,
         3 => any::<LegacySimState>(bytes, names, 3).map(|s| RunState {
             sim: s.into(),
             drive: None,
+            rest: None,
         }),
         4 => any::<LegacyRunState>(bytes, names, 4).map(|s| RunState {
             sim: s.sim.into(),
             drive: s.drive,
+            rest: None,
+        }),
+        5 => any::<RunStateV5>(bytes, names, 5).map(|s| RunState {
+            sim: s.sim,
+            drive: s.drive,
+            rest: None,
         }),
         v => any::<RunState>(bytes, names, v),
     }

@@ -1,6 +1,5 @@
 //! The errors of runs and campaigns to files: each names the file or the trial and says what to do.
 
-use soilbin_cosim::trial::TrialError;
 use soilbin_cosim::CosimError;
 use soilbin_log::{CsvError, LogError, PlotError};
 use soilbin_scene::SceneError;
@@ -105,18 +104,28 @@ pub enum TrialRunError {
         /// The system's reason.
         source: std::io::Error,
     },
-    /// The trial's thread pool cannot be made.
-    #[error("the trial's thread pool: {0}")]
-    Threads(String),
-    /// The trial's log cannot be written.
+    /// The trials' campaign directory cannot be planned, read or run.
     #[error(transparent)]
-    Log(#[from] LogError),
-    /// The trial failed (the trial's name, then why).
-    #[error("{0}: {1}")]
-    Trial(String, TrialError),
-    /// A trial thread panicked.
-    #[error("a trial thread panicked")]
-    Panicked,
+    Campaign(#[from] PlanError),
+    /// The output folder holds the trials of another calibration.
+    #[error(
+        "{}: the folder holds the trials of another campaign file or trial (its template.ron or campaign.ron differs); give this campaign its own `output`, or remove the folder to start over",
+        .0.display()
+    )]
+    OtherCampaign(PathBuf),
+    /// A trial failed (an instability): its id, then the engine's diagnosis.
+    #[error("trial {0} failed: {1}")]
+    Failed(String, String),
+    /// The soil left the funnel but the heap cannot be measured.
+    #[error("trial {0}: the heap cannot be measured: {1}")]
+    Unmeasurable(String, String),
+    /// A trial has no result after its run (a Slurm task cancelled or out of time): its id, where
+    /// it stands.
+    #[error("trial {0} did not finish ({1}; its log in slurm/ says why): run again to resume it")]
+    NotFinished(String, String),
+    /// Another runner holds a trial the search waits for.
+    #[error("trial {0} is being run by another runner on this folder; run again once it is done")]
+    Busy(String),
 }
 
 /// A campaign's outputs cannot be written.

@@ -16,10 +16,14 @@ use crate::error::SetupError;
 use crate::info::run_info;
 use crate::plots::soil_resistance_plots;
 use crate::sink::McapSink;
-use soilbin_cosim::{DriveState, Progress, Run, RunError, RunReport, RunState, StopFlag};
+use soilbin_cosim::repose::ReposeOptions;
+use soilbin_cosim::{
+    DriveState, Progress, RestRule, RestState, Run, RunError, RunReport, RunState, StopFlag,
+};
 use soilbin_dem::Simulation;
 use soilbin_log::checkpoint::Names;
 use soilbin_log::{GeometryMesh, PlotError};
+use soilbin_scene::schema::UntilDef;
 use soilbin_scene::{Built, LoadedScene, Scene, SceneError, Seg};
 use std::path::{Path, PathBuf};
 
@@ -34,6 +38,8 @@ pub struct SceneSetup {
     /// The drive's state from the `start_from` checkpoint, applied to the drive when the run is
     /// made (`None`: the mechanism starts at its start angle when this run starts).
     pub drive_state: Option<DriveState>,
+    /// The rest rule's checks from the `start_from` checkpoint, continued by the run.
+    pub rest_state: Option<RestState>,
 }
 
 /// Reads, checks and builds a scene, and restores the last checkpoint of its `start_from` log.
@@ -55,8 +61,13 @@ pub fn open_scene_with(path: &Path, overrides: &[(String, f64)]) -> Result<Scene
     let mut warnings = std::mem::take(&mut built.warnings);
     warnings.extend(soilbin_scene::include_warnings(&loaded));
     let mut drive_state = None;
+    let mut rest_state = None;
     if let Some(from) = loaded.scene.start_from_log() {
-        let (warning, drive) = restore(&loaded, &from, &mut built.sim)?;
+        let (warning, drive, rest) = restore(&loaded, &from, &mut built.sim)?;
+        // a restart of a trial with a rest rule continues its checks; a new scene's rule starts afresh
+        if loaded.scene.time.until.is_some() {
+            rest_state = rest;
+        }
         warnings.extend(warning);
         match (&mut built.mechanism, drive) {
             // a mechanism without a state (a settled bed) starts at its start angle now
@@ -74,7 +85,42 @@ pub fn open_scene_with(path: &Path, overrides: &[(String, f64)]) -> Result<Scene
         built,
         warnings,
         drive_state,
+        rest_state,
     })
+}
+
+/// The run's rest rule from the scene's `time.until`.
+pub fn rest_rule(u: UntilDef) -> RestRule {
+    let UntilDef::HeapAtRest {
+        after,
+        speed,
+        angle_change_deg,
+        window,
+        check_every,
+        plate_z,
+        plate_radius,
+        bin_diameters,
+        min_bins,
+        min_r2,
+        sectors,
+    } = u;
+    RestRule {
+        after,
+        speed,
+        angle_change_deg,
+        window,
+        check_every,
+        measure: ReposeOptions {
+            plate_z: Some(plate_z),
+            plate: plate_radius.map(|r| (0.0, 0.0, r)),
+            slow_speed: speed,
+            bin_diameters,
+            min_bins,
+            min_r2,
+            sectors,
+            ..ReposeOptions::default()
+        },
+    }
 }
 
 /// The names a checkpoint of `scene` carries and a restart must match.
@@ -100,13 +146,13 @@ pub fn checkpoint_names(scene: &Scene) -> Names {
     }
 }
 
+/// What a restore gives besides the engine's state: a warning, the drive's state, the rest rule's.
+type Restored = (Option<String>, Option<DriveState>, Option<RestState>);
+
 /// Continues `sim` from the last checkpoint in log `from` (relative to the scene's folder); returns
-/// a warning when the log is damaged and an earlier checkpoint is used, and the drive's state.
-fn restore(
-    ls: &LoadedScene,
-    from: &str,
-    sim: &mut Simulation,
-) -> Result<(Option<String>, Option<DriveState>), SceneError> {
+/// a warning when the log is damaged and an earlier checkpoint is used, the drive's state and the
+/// rest rule's.
+fn restore(ls: &LoadedScene, from: &str, sim: &mut Simulation) -> Result<Restored, SceneError> {
     let at =
         |msg: String| SceneError::at(&ls.path, &ls.text, &[Seg::Key("start_from".into())], msg);
     let path = ls.resolve(from);
@@ -123,9 +169,12 @@ fn restore(
         ))
     })?;
     let names = checkpoint_names(&ls.scene);
-    let RunState { sim: state, drive } =
-        crate::checkpoints::decode_run_state(&last.data, Some(&names))
-            .map_err(|e| at(format!("{}: {e}", path.display())))?;
+    let RunState {
+        sim: state,
+        drive,
+        rest,
+    } = crate::checkpoints::decode_run_state(&last.data, Some(&names))
+        .map_err(|e| at(format!("{}: {e}", path.display())))?;
     if state.time >= ls.scene.time.end {
         return Err(SceneError::at(
             &ls.path,
@@ -138,7 +187,7 @@ fn restore(
         ));
     }
     sim.restore(state).map_err(|e| at(e.to_string()))?;
-    Ok((warning, drive))
+    Ok((warning, drive, rest))
 }
 
 /// The scene's geometry as drawn in the log: the shape the file describes, placed as the wall is.
@@ -246,6 +295,7 @@ impl SceneRun {
             loaded,
             built,
             drive_state,
+            rest_state,
             ..
         } = setup;
         let mut scene = loaded.scene.clone();
@@ -279,11 +329,13 @@ impl SceneRun {
             frame_every: o.frame_every,
             checkpoint_every: o.checkpoint_every,
             probes: o.probes.clone(),
+            rest: scene.time.until.map(rest_rule),
         };
-        Ok(SceneRun {
-            run: Run::new(built.sim, drive, sink, plan),
-            log,
-        })
+        let mut run = Run::new(built.sim, drive, sink, plan);
+        if let Some(r) = rest_state {
+            run.restore_rest(r);
+        }
+        Ok(SceneRun { run, log })
     }
 
     /// The flag that stops the run cleanly (for a signal handler).

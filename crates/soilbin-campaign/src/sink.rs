@@ -3,7 +3,8 @@
 //! `/mechanism/state` record lives here, shared by scene runs and the mechanism alone.
 
 use soilbin_cosim::{
-    DiagnosticsSample, DriveState, ProbeSample, RunStateRef, Sink, SinkError, SoilResistance,
+    DiagnosticsSample, DriveState, ProbeSample, RestState, RunStateRef, Sink, SinkError,
+    SoilResistance,
 };
 use soilbin_dem::{Particles, Simulation, Wall, Wrench};
 use soilbin_log::checkpoint::{self, Names};
@@ -194,10 +195,12 @@ impl Sink for McapSink {
         &mut self,
         sim: &Simulation,
         drive: Option<&DriveState>,
+        rest: Option<&RestState>,
     ) -> Result<(), SinkError> {
         let state = RunStateRef {
             sim: &sim.state(),
             drive,
+            rest,
         };
         let bytes = checkpoint::encode(&self.names, &state).map_err(SinkError::new)?;
         self.log.checkpoint(sim.time(), &bytes).map_err(sink)

@@ -6,6 +6,7 @@
 //! drive states were kept) starts the scene's mechanism at its start angle when the restart begins.
 
 use crate::coupling::CouplingState;
+use crate::rest::RestState;
 use serde::{Deserialize, Serialize};
 use soilbin_dem::SimState;
 
@@ -48,6 +49,8 @@ pub struct RunState {
     pub sim: SimState,
     /// The drive's state (`None` without a mechanism).
     pub drive: Option<DriveState>,
+    /// The rest rule's checks so far (`None` without a rest rule; layout 6).
+    pub rest: Option<RestState>,
 }
 
 /// A [`RunState`] borrowed for encoding (the same bytes).
@@ -57,4 +60,6 @@ pub struct RunStateRef<'a> {
     pub sim: &'a SimState,
     /// The drive's state.
     pub drive: Option<&'a DriveState>,
+    /// The rest rule's state.
+    pub rest: Option<&'a RestState>,
 }

@@ -44,6 +44,7 @@ pub mod drive;
 pub mod error;
 pub mod frame;
 pub mod repose;
+pub mod rest;
 pub mod run;
 pub mod sink;
 pub mod trial;
@@ -54,6 +55,7 @@ pub use claws::{arm_wrench, ArmClaws};
 pub use drive::{ArmDrive, KinematicDrive, NoArm, TwoWayDrive};
 pub use error::{CosimError, DriveError, RunError, SinkError};
 pub use frame::{ArmPoints, MechanismFrame, SoilResistance};
+pub use rest::{RestRule, RestState};
 pub use run::{
     Extremes, Finished, OutputPlan, Progress, ResistancePeaks, Run, RunReport, StopFlag,
 };

@@ -12,6 +12,7 @@
 
 use crate::drive::ArmDrive;
 use crate::error::{RunError, SinkError};
+use crate::rest::{RestRule, RestState};
 use crate::sink::{DiagnosticsSample, ProbeSample, Sink};
 use soilbin_dem::{DemError, Simulation};
 use soilbin_mech::MechanismSample;
@@ -33,6 +34,8 @@ pub struct OutputPlan {
     pub checkpoint_every: Option<f64>,
     /// Stable ids of the particles to probe.
     pub probes: Vec<u32>,
+    /// End earlier, when the heap has come to rest by this rule (an angle-of-repose trial).
+    pub rest: Option<RestRule>,
 }
 
 /// A flag that stops a run cleanly between two steps (set it from a signal handler).
@@ -154,6 +157,8 @@ pub struct RunReport {
     pub mechanism: Vec<MechanismSample>,
     /// True when the arm rode the multibody.
     pub two_way: bool,
+    /// True when the run ended by its rest rule before its end time.
+    pub at_rest: bool,
 }
 
 impl RunReport {
@@ -210,6 +215,7 @@ struct Due {
     series: Schedule,
     frame: Schedule,
     checkpoint: Schedule,
+    rest: Schedule,
     /// The steps the last series and frame were recorded at, so `finish` does not repeat them.
     series_step: Option<u64>,
     frame_step: Option<u64>,
@@ -236,6 +242,7 @@ pub struct Run<S: Sink> {
     peaks: ResistancePeaks,
     touched: bool,
     mechanism: Vec<MechanismSample>,
+    rest: RestState,
 }
 
 impl<S: Sink> Run<S> {
@@ -249,6 +256,11 @@ impl<S: Sink> Run<S> {
             frame: Schedule::new(Some(plan.frame_every), t0, eps),
             checkpoint: Schedule::new(
                 Some(plan.checkpoint_every.unwrap_or(f64::INFINITY)),
+                t0,
+                eps,
+            ),
+            rest: Schedule::new(
+                Some(plan.rest.map_or(f64::INFINITY, |r| r.check_every)),
                 t0,
                 eps,
             ),
@@ -272,7 +284,18 @@ impl<S: Sink> Run<S> {
             peaks: ResistancePeaks::default(),
             touched: false,
             mechanism: Vec::new(),
+            rest: RestState::default(),
         }
+    }
+
+    /// Continues the rest rule from a checkpoint's state (its checks before the restart).
+    pub fn restore_rest(&mut self, state: RestState) {
+        self.rest = state;
+    }
+
+    /// The rest rule's state.
+    pub fn rest_state(&self) -> &RestState {
+        &self.rest
     }
 
     /// The flag that stops this run between two steps.
@@ -290,9 +313,9 @@ impl<S: Sink> Run<S> {
         &self.sink
     }
 
-    /// True once the end time is reached.
+    /// True once the end time is reached, or the rest rule is met.
     pub fn is_done(&self) -> bool {
-        self.sim.time() + 0.5 * self.sim.dt() >= self.plan.end
+        self.rest.at_rest || self.sim.time() + 0.5 * self.sim.dt() >= self.plan.end
     }
 
     /// Where the run stands.
@@ -380,6 +403,14 @@ impl<S: Sink> Run<S> {
             self.due.frame.passed(t, eps);
             self.due.frame_step = Some(self.sim.step_count());
         }
+        if let Some(rule) = &self.plan.rest {
+            if self.due.rest.due(t, eps) {
+                if t > rule.after {
+                    self.rest.check(rule, &self.sim);
+                }
+                self.due.rest.passed(t, eps);
+            }
+        }
         // the last step's checkpoint is the final one, written by `finish`
         if self.due.checkpoint.due(t, eps) && !self.is_done() {
             let r = self.timed(|r| r.write_checkpoint());
@@ -424,6 +455,12 @@ impl<S: Sink> Run<S> {
             let entries = self.peaks.entries();
             result = self.timed(|r| r.sink.summary("soil_resistance", &entries));
         }
+        if result.is_ok() && !self.sink_failed && self.begun && self.plan.rest.is_some() {
+            let mut entries = BTreeMap::new();
+            entries.insert("at_rest".to_string(), self.rest.at_rest.to_string());
+            entries.insert("time_s".to_string(), self.sim.time().to_string());
+            result = self.timed(|r| r.sink.summary("rest", &entries));
+        }
         let d = self.sim.diagnostics();
         let report = RunReport {
             time: self.sim.time(),
@@ -436,6 +473,7 @@ impl<S: Sink> Run<S> {
             peaks: self.touched.then_some(self.peaks),
             mechanism: std::mem::take(&mut self.mechanism),
             two_way: self.drive.is_two_way(),
+            at_rest: self.rest.at_rest,
         };
         let finished = Finished {
             report,
@@ -488,7 +526,8 @@ impl<S: Sink> Run<S> {
     /// the checkpoint as a sink would).
     fn write_checkpoint(&mut self) -> Result<(), SinkError> {
         let drive = self.drive.save().map_err(SinkError::new)?;
-        self.sink.checkpoint(&self.sim, drive.as_ref())
+        let rest = self.plan.rest.is_some().then_some(&self.rest);
+        self.sink.checkpoint(&self.sim, drive.as_ref(), rest)
     }
 
     /// The particle frame and every wall's pose.

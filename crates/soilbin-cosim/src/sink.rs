@@ -7,6 +7,7 @@
 use crate::checkpoint::{DriveState, RunState};
 use crate::error::SinkError;
 use crate::frame::SoilResistance;
+use crate::rest::RestState;
 use glam::DVec3;
 use soilbin_dem::{Particles, Simulation, Wall, Wrench};
 use soilbin_mech::MechanismSample;
@@ -100,11 +101,12 @@ pub trait Sink {
         Ok(())
     }
     /// A checkpoint of the whole state: the sink encodes it, as a [`crate::RunStateRef`] of `sim.state()`
-    /// and the drive's state.
+    /// and the drive's and rest rule's states.
     fn checkpoint(
         &mut self,
         _sim: &Simulation,
         _drive: Option<&DriveState>,
+        _rest: Option<&RestState>,
     ) -> Result<(), SinkError> {
         Ok(())
     }
@@ -165,11 +167,13 @@ impl Sink for MemorySink {
         &mut self,
         sim: &Simulation,
         drive: Option<&DriveState>,
+        rest: Option<&RestState>,
     ) -> Result<(), SinkError> {
         self.checkpoints.push(sim.time());
         self.last_state = Some(RunState {
             sim: sim.state(),
             drive: drive.cloned(),
+            rest: rest.cloned(),
         });
         Ok(())
     }

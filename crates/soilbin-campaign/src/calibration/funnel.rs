@@ -16,7 +16,7 @@
 use super::file::{LoadedCampaign, TrialDef};
 use super::radii::{max_radius, mean_cube};
 use soilbin_scene::schema::{
-    FactoryDef, GeometryDef, MotionDef, Output, RegionDef, Scene, ShapeDef, Time,
+    FactoryDef, GeometryDef, MotionDef, Output, RegionDef, Scene, ShapeDef, Time, UntilDef,
 };
 
 /// The heights of the trial's parts (m): (outlet, funnel top, collar top).
@@ -77,6 +77,7 @@ pub fn trial_scene(c: &LoadedCampaign, gamma: f64, seed: u64, mcap: &str) -> Sce
         time: Time {
             step: t.step,
             end: t.max_time,
+            until: Some(rest_rule(t)),
         },
         materials: c.materials.clone(),
         interactions,
@@ -95,6 +96,24 @@ pub fn trial_scene(c: &LoadedCampaign, gamma: f64, seed: u64, mcap: &str) -> Sce
             probes: vec![],
             checkpoint_every: None,
         },
+    }
+}
+
+/// The spec's stopping rule as the trial's scene gives it: checked from 0.2 s after the gate opens,
+/// the heap measured on the plate as the campaign's `measure` says.
+pub fn rest_rule(t: &TrialDef) -> UntilDef {
+    UntilDef::HeapAtRest {
+        after: t.settle_time + 0.2,
+        speed: t.stop.speed,
+        angle_change_deg: t.stop.angle_change_deg,
+        window: t.stop.window,
+        check_every: t.stop.check_every,
+        plate_z: 0.0,
+        plate_radius: Some(0.5 * t.funnel.plate_diameter),
+        bin_diameters: t.measure.bin_diameters,
+        min_bins: t.measure.min_bins,
+        min_r2: t.measure.min_r2,
+        sectors: t.measure.sectors,
     }
 }
 

@@ -3,8 +3,9 @@
 
 use super::file::LoadedCampaign;
 use super::report::{write_outputs, CampaignOutcome};
-use super::trials::run_batch;
+use super::trials::{open_trials, run_batch, Runner};
 use super::{calibrate, CalibrationError, Plan, TrialRequest};
+use crate::campaign::slurm::SlurmOptions;
 use crate::error::{ReportError, TrialRunError};
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -28,25 +29,30 @@ pub enum CampaignError {
     Report(#[from] ReportError),
 }
 
-/// Runs a campaign file on this machine: funnel trials `jobs` at a time (default: one a core), the
-/// calibration, and its outputs in the campaign's folder. `progress` receives the simulated time done
-/// and the time planned so far, in seconds (the plan grows when the bracket search adds a level).
+/// Runs a campaign file: its output folder a campaign directory (opened, or planned with the starting
+/// levels), the funnel trials run by `slurm`'s job arrays or else here `jobs` at a time (default: one
+/// a core) by the campaign's runner, the calibration, and its outputs in the folder. A run stopped part-way and
+/// started again finds every finished trial done and resumes a killed one from its checkpoint.
+/// `progress` receives the trials finished and the trials planned so far (the plan grows when the
+/// search adds a level or the verification's seeds).
 pub fn run_campaign(
     c: &LoadedCampaign,
-    progress: &(dyn Fn(f64, f64) + Sync),
+    slurm: Option<SlurmOptions>,
+    progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<CampaignOutcome, CampaignError> {
     let started = std::time::Instant::now();
-    let dir = c.output_dir();
-    std::fs::create_dir_all(&dir).map_err(|source| CampaignError::Io {
-        path: dir.clone(),
-        source,
-    })?;
     let d = &c.def;
-    let jobs = d.jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let dir = open_trials(c).map_err(CalibrationError::Trials)?;
+    let runner = match slurm {
+        Some(o) => Runner::Slurm(o),
+        None => Runner::Here {
+            jobs: d.jobs.unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            }),
+        },
+    };
     let plan = Plan {
         lab_angles_deg: d.lab_angles_deg.clone(),
         levels: d.surface_energy_levels.clone(),
@@ -64,26 +70,27 @@ pub fn run_campaign(
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
     let seeds = d.seeds_per_level as usize;
-    let per_trial = d.trial.max_time;
-    // (trials planned, trials requested, simulated seconds done)
-    let state = Mutex::new(((distinct.len() + 1) * seeds, 0usize, 0.0f64));
-    let advance = |dt: f64| {
-        if let Ok(mut s) = state.lock() {
-            s.2 += dt;
-            progress(s.2, s.0 as f64 * per_trial);
-        }
-    };
+    // (trials planned, trials asked for in earlier batches)
+    let state = Mutex::new(((distinct.len() + 1) * seeds, 0usize));
     let calibration = calibrate(&plan, |batch: &[TrialRequest]| {
-        if let Ok(mut s) = state.lock() {
-            s.1 += batch.len();
-            let verification_to_come = if batch.iter().any(|r| r.verification) {
-                0
-            } else {
-                seeds
-            };
-            s.0 = s.0.max(s.1 + verification_to_come);
-        }
-        run_batch(c, batch, jobs, &advance)
+        let before = match state.lock() {
+            Ok(mut s) => {
+                let verification_to_come = if batch.iter().any(|r| r.verification) {
+                    0
+                } else {
+                    seeds
+                };
+                s.0 = s.0.max(s.1 + batch.len() + verification_to_come);
+                let before = *s;
+                s.1 += batch.len();
+                before
+            }
+            Err(_) => (0, 0),
+        };
+        progress(before.1, before.0);
+        run_batch(c, &dir, batch, &runner, &|done, _| {
+            progress(before.1 + done, before.0)
+        })
     })?;
     let mut outcome = CampaignOutcome {
         calibration,

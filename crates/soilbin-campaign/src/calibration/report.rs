@@ -148,10 +148,16 @@ fn trials_csv(c: &Calibration<FunnelResult>) -> String {
             r.time,
             r.wall,
             r.particle_steps / r.wall.max(1e-9),
+            // relative to the campaign folder: trials/0003/trial.mcap
             r.log
-                .file_name()
-                .map(|f| f.to_string_lossy())
-                .unwrap_or_default()
+                .iter()
+                .rev()
+                .take(3)
+                .collect::<Vec<_>>()
+                .into_iter()
+                .rev()
+                .collect::<PathBuf>()
+                .display()
         );
     }
     csv

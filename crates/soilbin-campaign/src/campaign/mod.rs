@@ -17,6 +17,7 @@ pub mod calibrate;
 pub mod design;
 pub mod file;
 pub mod gp;
+pub mod heap;
 pub mod inversion;
 pub mod linalg;
 pub mod mohr;
@@ -30,5 +31,5 @@ pub mod trial;
 
 pub use file::{load_campaign_file, CampaignFile, LoadedCampaignFile};
 pub use plan::{plan, Manifest, Planned};
-pub use runner::{run_all, status, RunSummary, Standing, Status};
+pub use runner::{run_all, run_some, status, RunSummary, Standing, Status};
 pub use trial::{run_trial, TrialResult, TrialState};

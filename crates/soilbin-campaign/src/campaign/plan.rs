@@ -370,6 +370,42 @@ pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
 /// Adds `seeds` verification trials (seeds 1001, 1002, …) at the parameter values `values` to the
 /// campaign in `dir`: a new point, built from the first trial's scene; returns the new trials.
 pub fn verify(dir: &Path, values: &[f64], seeds: u32) -> Result<Vec<TrialEntry>, PlanError> {
+    let m = Manifest::read(dir)?;
+    let first_seed = 1001 + m.trials.iter().filter(|t| t.verification).count() as u64;
+    let seeds: Vec<u64> = (first_seed..first_seed + seeds as u64).collect();
+    add_trials(dir, values, &seeds, true)
+}
+
+/// [`verify`] at the calibrated point of the last `campaign analyse` (`analysis/calibrated.json`);
+/// returns the point and the new trials.
+pub fn verify_calibrated(dir: &Path, seeds: u32) -> Result<(Vec<f64>, Vec<TrialEntry>), PlanError> {
+    let path = dir.join("analysis/calibrated.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| PlanError::Manifest {
+        path: path.clone(),
+        reason: format!("{e} (run `soilbin campaign analyse` on a calibration first)"),
+    })?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| PlanError::Manifest {
+        path: path.clone(),
+        reason: e.to_string(),
+    })?;
+    let values: Vec<f64> = v["values"]
+        .as_array()
+        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        .unwrap_or_default();
+    let added = verify(dir, &values, seeds)?;
+    Ok((values, added))
+}
+
+/// Adds trials at the parameter values `values` with the given `seeds` to the campaign in `dir`,
+/// each built from the first trial's scene (a value outside the design's range is allowed: a search
+/// that widens its bracket); they join the point of earlier trials at the same values (bit for bit,
+/// and of the same kind), or a new point. Returns the new trials.
+pub fn add_trials(
+    dir: &Path,
+    values: &[f64],
+    seeds: &[u64],
+    verification: bool,
+) -> Result<Vec<TrialEntry>, PlanError> {
     let mut m = Manifest::read(dir)?;
     let c = campaign_of(dir)?;
     if values.len() != c.parameters.len() {
@@ -383,10 +419,25 @@ pub fn verify(dir: &Path, values: &[f64], seeds: u32) -> Result<Vec<TrialEntry>,
     let base = soilbin_scene::load(&first.join("scene.ron"))
         .map_err(|e| PlanError::Trial(m.trials[0].id.clone(), Box::new(e)))?
         .scene;
-    let point = m.trials.iter().map(|t| t.point).max().unwrap_or(0) + 1;
-    let first_seed = 1001 + m.trials.iter().filter(|t| t.verification).count() as u64;
+    let same = |t: &&TrialEntry| {
+        t.verification == verification
+            && t.values.len() == values.len()
+            && t.values
+                .iter()
+                .zip(values)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    };
+    let point = match m.trials.iter().find(same) {
+        Some(t) => t.point,
+        None => m.trials.iter().map(|t| t.point).max().unwrap_or(0) + 1,
+    };
+    let what = if verification {
+        "verification trial"
+    } else {
+        "trial"
+    };
     let mut added = Vec::new();
-    for seed in first_seed..first_seed + seeds as u64 {
+    for &seed in seeds {
         let index = m.trials.len();
         let id = format!("{index:04}");
         let mut scene = base.clone();
@@ -402,10 +453,17 @@ pub fn verify(dir: &Path, values: &[f64], seeds: u32) -> Result<Vec<TrialEntry>,
             source,
         })?;
         let path = tdir.join("scene.ron");
+        let at = c
+            .parameters
+            .iter()
+            .zip(values)
+            .map(|(q, v)| format!("{} = {v}", q.label()))
+            .collect::<Vec<_>>()
+            .join(", ");
         write_scene(
             &path,
             &scene,
-            &format!("verification trial {id} (seed {seed}) at the calibrated point"),
+            &format!("{what} {id} (point {point}, seed {seed}), added: {at}"),
         )?;
         let ls =
             soilbin_scene::load(&path).map_err(|e| PlanError::Trial(id.clone(), Box::new(e)))?;
@@ -414,13 +472,7 @@ pub fn verify(dir: &Path, values: &[f64], seeds: u32) -> Result<Vec<TrialEntry>,
             .parameters
             .iter()
             .zip(values)
-            .map(|(q, v)| {
-                let (lo, hi) = q.range;
-                match q.scale {
-                    super::file::Scale::Linear => (v - lo) / (hi - lo),
-                    super::file::Scale::Log => (v.ln() - lo.ln()) / (hi.ln() - lo.ln()),
-                }
-            })
+            .map(|(q, v)| q.fraction(*v))
             .collect();
         let t = TrialEntry {
             index,
@@ -430,7 +482,7 @@ pub fn verify(dir: &Path, values: &[f64], seeds: u32) -> Result<Vec<TrialEntry>,
             u,
             values: values.to_vec(),
             morris: None,
-            verification: true,
+            verification,
         };
         m.trials.push(t.clone());
         added.push(t);

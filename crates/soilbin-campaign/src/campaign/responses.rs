@@ -1,6 +1,7 @@
 //! Responses: named numbers read from a finished trial's log — a statistic of a JSON series over a
 //! time or carrier-angle window (the soil resistance, a geometry's wrench, the drive torque), the
-//! angle of repose of the last frame, bulk density, solid fraction and bed height of the last frame.
+//! angle of repose of the last frame, bulk density, solid fraction and bed height of the last frame,
+//! the fraction of the particles above a height.
 //!
 //! A trial resumed after it was killed has its log in segments; the series are read across them as
 //! one (each segment up to the time the next one starts from), so a resumed trial's responses are
@@ -8,9 +9,9 @@
 
 use super::shear::{ShearArea, ShearBox, ShearRead};
 use serde::{Deserialize, Serialize};
-use soilbin_cosim::repose::{measure, Repose, ReposeError, ReposeOptions, Sphere};
+use soilbin_cosim::repose::{measure, ReposeError, ReposeOptions, Sphere};
 use soilbin_log::{FrameError, LogError, Message};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A point (m).
 pub type V3 = (f64, f64, f64);
@@ -49,6 +50,9 @@ pub enum ResponseDef {
         /// Least R² of a view's straight line for it to count, default 0.95.
         #[serde(default)]
         min_r2: Option<f64>,
+        /// Azimuthal sectors of the measurement, default 24.
+        #[serde(default)]
+        sectors: Option<usize>,
     },
     /// Mass of the spheres whose centres lie in the box, over its volume (kg/m³), last frame (or first).
     BulkDensity {
@@ -83,6 +87,12 @@ pub enum ResponseDef {
         /// Measure the first frame instead of the last, default false.
         #[serde(default)]
         first: bool,
+    },
+    /// The fraction of the particles whose centres lie above a height (m), last frame: the soil
+    /// a funnel still holds above its outlet.
+    FractionAbove {
+        /// The height (m).
+        z: f64,
     },
     /// A direct shear box's shear or normal stress on its split plane (Pa), or the displacement
     /// of the peak (m): [`super::shear`].
@@ -166,12 +176,20 @@ impl ResponseDef {
                 "expected a positive bin width in mean diameters, found {b}"
             )),
             ResponseDef::AngleOfRepose {
+                sectors: Some(n), ..
+            } if *n < 4 => Err(format!(
+                "expected at least 4 sectors (the four views), found {n}"
+            )),
+            ResponseDef::AngleOfRepose {
                 min_bins: Some(n), ..
             } if *n < 2 => Err(format!("expected at least 2 bins for a slope, found {n}")),
             ResponseDef::AngleOfRepose {
                 min_r2: Some(r), ..
             } if !(0.0..=1.0).contains(r) => {
                 Err(format!("expected an R² between 0 and 1, found {r}"))
+            }
+            ResponseDef::FractionAbove { z } if !z.is_finite() => {
+                Err(format!("expected a height (m), found {z}"))
             }
             ResponseDef::BulkDensity { min, max, .. }
             | ResponseDef::SolidFraction { min, max, .. }
@@ -307,7 +325,7 @@ fn first_time(part: &[Message]) -> f64 {
 }
 
 /// The spheres of a particle frame.
-fn frame_spheres(frame: &Message) -> Result<Vec<Sphere>, FrameError> {
+pub(crate) fn frame_spheres(frame: &Message) -> Result<Vec<Sphere>, FrameError> {
     Ok(soilbin_log::decode_particles(&frame.data)?
         .iter()
         .map(|p| Sphere {
@@ -354,6 +372,7 @@ pub fn evaluate(def: &ResponseDef, logs: &TrialLogs) -> Result<f64, ResponseErro
             bin_diameters,
             min_bins,
             min_r2,
+            sectors,
         } => {
             let spheres = last_spheres(logs)?;
             let d = ReposeOptions::default();
@@ -362,6 +381,7 @@ pub fn evaluate(def: &ResponseDef, logs: &TrialLogs) -> Result<f64, ResponseErro
                 bin_diameters: bin_diameters.unwrap_or(d.bin_diameters),
                 min_bins: min_bins.unwrap_or(d.min_bins),
                 min_r2: min_r2.unwrap_or(d.min_r2),
+                sectors: sectors.unwrap_or(d.sectors),
                 ..d
             };
             if let Some(r) = plate_radius {
@@ -411,6 +431,14 @@ pub fn evaluate(def: &ResponseDef, logs: &TrialLogs) -> Result<f64, ResponseErro
             };
             let spheres = frame_spheres(frame.ok_or(ResponseError::NoFrame(PathBuf::new()))?)?;
             bed_height(&spheres, *min, *max).ok_or(ResponseError::EmptyRegion)
+        }
+        ResponseDef::FractionAbove { z } => {
+            let spheres = last_spheres(logs)?;
+            if spheres.is_empty() {
+                return Err(ResponseError::EmptyRegion);
+            }
+            let above = spheres.iter().filter(|p| p.position.z > *z).count();
+            Ok(above as f64 / spheres.len() as f64)
         }
         ResponseDef::DirectShear {
             upper,
@@ -541,48 +569,4 @@ fn bed_height(s: &[Sphere], min: Option<(f64, f64)>, max: Option<(f64, f64)>) ->
         *e = e.max(top);
     }
     Some(tops.values().sum::<f64>() / tops.len() as f64)
-}
-
-/// A heap measured in a log's particle frame.
-#[derive(Debug, Clone)]
-pub struct LogRepose {
-    /// Simulated time of the frame (s).
-    pub time: f64,
-    /// The measurement.
-    pub repose: Repose,
-    /// Where the log is damaged, if it is (the frames before were read).
-    pub damage: Option<String>,
-}
-
-/// The angle of repose in the frame of `log` nearest `time` (the last frame by default), with the
-/// plate at `options.plate_z`; `plate_radius` bounds the plate about the heap's axis, found first
-/// without a bound.
-pub fn repose_of_log(
-    log: &Path,
-    time: Option<f64>,
-    options: &ReposeOptions,
-    plate_radius: Option<f64>,
-) -> Result<LogRepose, ResponseError> {
-    let read = soilbin_log::read_messages(log, &["/particles"])?;
-    let frame = match time {
-        None => read.messages.last(),
-        Some(t) => read
-            .messages
-            .iter()
-            .min_by(|a, b| (a.time_s - t).abs().total_cmp(&(b.time_s - t).abs())),
-    };
-    let frame = frame.ok_or_else(|| ResponseError::NoFrame(log.to_path_buf()))?;
-    let spheres = frame_spheres(frame)?;
-    let mut o = *options;
-    if let Some(r) = plate_radius {
-        // centred on the heap's top, found without a plate bound first
-        if let Ok(first) = measure(&spheres, &o) {
-            o.plate = Some((first.axis.0, first.axis.1, r));
-        }
-    }
-    Ok(LogRepose {
-        time: frame.time_s,
-        repose: measure(&spheres, &o)?,
-        damage: read.damage.clone(),
-    })
 }

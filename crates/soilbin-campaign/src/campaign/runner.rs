@@ -124,6 +124,20 @@ pub struct RunSummary {
     pub failed: Vec<(String, String)>,
 }
 
+impl RunSummary {
+    /// One line: run now, resumed, done before, busy, failed.
+    pub fn report(&self) -> String {
+        format!(
+            "{} trials run now ({} resumed from a checkpoint), {} done before, {} held by another runner, {} failed",
+            self.ran,
+            self.resumed,
+            self.done_before,
+            self.busy,
+            self.failed.len()
+        )
+    }
+}
+
 /// Runs every trial of the campaign in `dir` that is not done, `jobs` at once; failed trials are run
 /// again only with `retry_failed`. `progress` hears (trials finished, trials in all).
 pub fn run_all(
@@ -133,15 +147,36 @@ pub fn run_all(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<RunSummary, PlanError> {
     let m = Manifest::read(dir)?;
+    let all: Vec<usize> = (0..m.trials.len()).collect();
+    run_some(dir, &all, jobs, retry_failed, progress)
+}
+
+/// Runs the trials `indices` of the campaign in `dir` that are not done, `jobs` at once (failed ones
+/// again only with `retry_failed`): a search that plans its next trials from the last ones' results.
+/// `progress` hears (trials of `indices` finished, trials in `indices`).
+pub fn run_some(
+    dir: &Path,
+    indices: &[usize],
+    jobs: usize,
+    retry_failed: bool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<RunSummary, PlanError> {
+    let m = Manifest::read(dir)?;
     let st = status(dir)?;
-    let todo: Vec<usize> = st
-        .trials
+    if let Some(&bad) = indices.iter().find(|&&k| k >= m.trials.len()) {
+        return Err(PlanError::NoTrial(bad, m.trials.len()));
+    }
+    let done_before = indices
         .iter()
-        .enumerate()
-        .filter(|(_, (_, s))| {
+        .filter(|&&k| st.trials[k].1 == Standing::Done)
+        .count();
+    let todo: Vec<usize> = indices
+        .iter()
+        .copied()
+        .filter(|&k| {
+            let s = &st.trials[k].1;
             !matches!(s, Standing::Done) && (retry_failed || !matches!(s, Standing::Failed(_)))
         })
-        .map(|(k, _)| k)
         .collect();
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -151,11 +186,11 @@ pub fn run_all(
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     let summary = Mutex::new(RunSummary {
-        done_before: st.count(|s| *s == Standing::Done),
+        done_before,
         ..Default::default()
     });
     let first_error: Mutex<Option<PlanError>> = Mutex::new(None);
-    let total = m.trials.len();
+    let total = indices.len();
     std::thread::scope(|scope| {
         for _ in 0..at_once {
             scope.spawn(|| {

@@ -57,14 +57,24 @@ pub struct Submission {
 
 /// Writes `dir/slurm/campaign.sbatch` for the trials not done; `None` when every trial is done.
 pub fn write_script(dir: &Path, o: &SlurmOptions) -> Result<Option<Submission>, PlanError> {
+    write_script_for(dir, o, None)
+}
+
+/// [`write_script`] for the trials of `only` (all when `None`) that are not done.
+pub fn write_script_for(
+    dir: &Path,
+    o: &SlurmOptions,
+    only: Option<&[usize]>,
+) -> Result<Option<Submission>, PlanError> {
     let st = status(dir)?;
-    let tasks: Vec<usize> = st
+    let mut tasks: Vec<usize> = st
         .trials
         .iter()
         .enumerate()
-        .filter(|(_, (_, s))| *s != Standing::Done)
+        .filter(|(k, (_, s))| *s != Standing::Done && only.is_none_or(|o| o.contains(k)))
         .map(|(k, _)| k)
         .collect();
+    tasks.sort_unstable();
     if tasks.is_empty() {
         return Ok(None);
     }
@@ -116,19 +126,34 @@ pub fn write_script(dir: &Path, o: &SlurmOptions) -> Result<Option<Submission>, 
 
 /// Writes the script and submits it with `sbatch --parsable`; the job id comes back.
 pub fn submit(dir: &Path, o: &SlurmOptions) -> Result<Option<Submission>, PlanError> {
-    let Some(mut sub) = write_script(dir, o)? else {
+    submit_for(dir, o, None, false)
+}
+
+/// [`submit`] for the trials of `only` (all when `None`); with `wait`, `sbatch --wait` returns once
+/// every task of the array has ended (a search that plans its next trials from these: the
+/// calibration's rounds). Whether each trial finished is for the caller to read from the directory.
+pub fn submit_for(
+    dir: &Path,
+    o: &SlurmOptions,
+    only: Option<&[usize]>,
+    wait: bool,
+) -> Result<Option<Submission>, PlanError> {
+    let Some(mut sub) = write_script_for(dir, o, only)? else {
         return Ok(None);
     };
-    let out = Command::new("sbatch")
-        .arg("--parsable")
-        .arg(&sub.script)
-        .output()
-        .map_err(|e| {
-            PlanError::Log(format!(
-                "sbatch could not be started (is Slurm installed?): {e}"
-            ))
-        })?;
-    if !out.status.success() {
+    let mut cmd = Command::new("sbatch");
+    cmd.arg("--parsable");
+    if wait {
+        cmd.arg("--wait");
+    }
+    let out = cmd.arg(&sub.script).output().map_err(|e| {
+        PlanError::Log(format!(
+            "sbatch could not be started (is Slurm installed?): {e}"
+        ))
+    })?;
+    // with --wait a failed task makes sbatch fail after the job id: the trials say what happened
+    let answered = wait && !out.stdout.is_empty();
+    if !out.status.success() && !answered {
         return Err(PlanError::Log(format!(
             "sbatch refused {}: {}",
             sub.script.display(),

@@ -17,7 +17,7 @@ use crate::lammps::{read_particle_file, ParticleFileFormat};
 use crate::load::LoadedScene;
 use crate::schema::{
     ContactModelDef, FrictionCapDef, JkrLifecycleDef, ParticleFileFormatDef, RollingDef,
-    SlipSpringDef, StepDef, V3,
+    SlipSpringDef, StepDef, UntilDef, V3,
 };
 use glam::DVec3;
 use materials::Materials;
@@ -200,6 +200,72 @@ fn time_step(ls: &LoadedScene) -> Result<TimeStep, SceneError> {
         }
     };
     positive(ls, &[key("time"), key("end")], s.time.end, "end time (s)")?;
+    if let Some(UntilDef::HeapAtRest {
+        after,
+        speed,
+        angle_change_deg,
+        window,
+        check_every,
+        plate_z,
+        plate_radius,
+        bin_diameters,
+        min_bins,
+        min_r2,
+        sectors,
+    }) = s.time.until
+    {
+        let at = |f: &str| vec![key("time"), key("until"), key(f)];
+        if !(after >= 0.0 && after.is_finite()) {
+            return Err(ls.err(
+                &at("after"),
+                format!("expected a time (s) at or after 0, found {after}"),
+            ));
+        }
+        positive(ls, &at("speed"), speed, "speed (m/s)")?;
+        positive(ls, &at("angle_change_deg"), angle_change_deg, "angle (deg)")?;
+        positive(ls, &at("check_every"), check_every, "interval (s)")?;
+        if !(window >= check_every && window.is_finite()) {
+            return Err(ls.err(
+                &at("window"),
+                format!(
+                    "expected a window (s) of at least one check ({check_every} s), found {window}"
+                ),
+            ));
+        }
+        if !plate_z.is_finite() {
+            return Err(ls.err(
+                &at("plate_z"),
+                format!("expected a height (m), found {plate_z}"),
+            ));
+        }
+        if let Some(r) = plate_radius {
+            positive(ls, &at("plate_radius"), r, "radius (m)")?;
+        }
+        positive(
+            ls,
+            &at("bin_diameters"),
+            bin_diameters,
+            "bin width (mean diameters)",
+        )?;
+        if min_bins < 2 {
+            return Err(ls.err(
+                &at("min_bins"),
+                format!("expected at least 2 bins for a slope, found {min_bins}"),
+            ));
+        }
+        if !(0.0..=1.0).contains(&min_r2) {
+            return Err(ls.err(
+                &at("min_r2"),
+                format!("expected an R² between 0 and 1, found {min_r2}"),
+            ));
+        }
+        if sectors < 4 {
+            return Err(ls.err(
+                &at("sectors"),
+                format!("expected at least 4 sectors (the four views), found {sectors}"),
+            ));
+        }
+    }
     Ok(step)
 }
 

@@ -3,8 +3,10 @@
 //! default documented here and in `docs/scenes.md`.
 
 mod mechanism;
+mod time;
 
 pub use mechanism::*;
+pub use time::*;
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -80,28 +82,6 @@ impl Scene {
             .as_ref()
             .map(|f| f.replace("{seed}", &self.seed.to_string()))
     }
-}
-
-/// Time stepping.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Time {
-    /// `Fixed(seconds)` or `Rayleigh(fraction: f)`.
-    pub step: StepDef,
-    /// Absolute simulated end time (s).
-    pub end: f64,
-}
-
-/// The time-step rule.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum StepDef {
-    /// A fixed step (s).
-    Fixed(f64),
-    /// A fraction of the Rayleigh time of the smallest particle.
-    Rayleigh {
-        /// Fraction of T_R (0.2 is usual).
-        fraction: f64,
-    },
 }
 
 /// A material. Exactly one of `youngs_modulus` and `shear_modulus`.
