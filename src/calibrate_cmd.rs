@@ -5,6 +5,8 @@ use crate::CliError;
 use soilbin_campaign::calibration::file::load_campaign;
 use soilbin_campaign::calibration::report::summary;
 use soilbin_campaign::calibration::run_campaign;
+use soilbin_campaign::calibration::trials::open_trials;
+use soilbin_campaign::campaign::plan::preflight;
 use std::path::Path;
 
 /// `soilbin calibrate CAMPAIGN [--slurm …]`.
@@ -15,6 +17,9 @@ pub fn calibrate(
 ) -> Result<(), CliError> {
     let c = load_campaign(campaign).map_err(CliError::scene)?;
     let slurm = slurm.map(|a| a.options()).transpose()?;
+    let dir = open_trials(&c).map_err(CliError::failed)?;
+    let f = preflight(&dir, 100).map_err(CliError::failed)?;
+    println!("the campaign so far: {}", f.report());
     let bar = crate::progress_bar(quiet, "trials of the calibration (as planned so far)");
     let o = run_campaign(&c, slurm, &|done, planned| {
         bar.set_length(planned as u64);

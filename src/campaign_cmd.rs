@@ -129,16 +129,7 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
             );
             if probe_steps > 0 {
                 let f = preflight(&dir, probe_steps).map_err(CliError::failed)?;
-                println!(
-                    "estimated {:.2} core-hours ({} steps a trial of {} particles; the probe took {:.2} s for {} steps on {} threads) and {:.0} MB of logs",
-                    f.core_hours,
-                    f.steps_per_trial,
-                    f.particles,
-                    f.probe.0,
-                    f.probe.1,
-                    f.threads,
-                    f.log_bytes / 1e6
-                );
+                println!("{}", f.report());
             }
         }
         Action::Run {

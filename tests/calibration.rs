@@ -162,6 +162,27 @@ fn impossible_funnel_is_refused_with_its_line() {
     assert!(err.contains(&format!(":{line}:")), "line {line}: {err}");
 }
 
+/// A fill whose heap would reach the outlet is refused before anything runs, at its line: 2,000
+/// spheres of 4–5 mm make a 50° heap about 0.128 m high, above the reduced funnel's 0.1 m outlet.
+#[test]
+fn a_buried_outlet_is_refused_with_its_line() {
+    let dir =
+        std::env::temp_dir().join(format!("soilbin-calibration-buried-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let campaign = campaign_in(&dir, |t| t.replace("count: 900", "count: 2000"));
+    let out = Command::new(bin())
+        .args(["calibrate", campaign.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("trial.funnel.outlet_height") && err.contains("0.128 m high"),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists(), "nothing may run or be written");
+}
+
 /// The shipped calibration campaigns load and their trials build (the default one's 13,000-sphere
 /// funnel trial included), without running them.
 #[test]

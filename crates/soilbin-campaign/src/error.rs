@@ -123,6 +123,17 @@ pub enum TrialRunError {
     /// it stands.
     #[error("trial {0} did not finish ({1}; its log in slurm/ says why): run again to resume it")]
     NotFinished(String, String),
+    /// The heap reached the funnel's outlet: the soil on the plate is joined to the soil in the
+    /// funnel and its slope is the funnel's, not the soil's.
+    #[error("trial {trial}: the heap stands {:.1} mm high, up to the outlet at {:.1} mm: its angle is the funnel's; raise trial.funnel.outlet_height", height * 1e3, outlet * 1e3)]
+    Choked {
+        /// The trial's id.
+        trial: String,
+        /// The measured heap's height (m).
+        height: f64,
+        /// The outlet's height (m).
+        outlet: f64,
+    },
     /// Another runner holds a trial the search waits for.
     #[error("trial {0} is being run by another runner on this folder; run again once it is done")]
     Busy(String),

@@ -377,6 +377,33 @@ fn check_trial(t: &TrialDef, at: &dyn Fn(&[Seg], String) -> SceneError) -> Resul
             ),
         ));
     }
+    // the heap must not reach the outlet (its angle would be the funnel's) nor spill off the plate:
+    // bounds at a steep 50° and a shallow 30°, both at a loose solid fraction of 0.5
+    let (h_steep, _) = super::funnel::heap_size(t, 50.0, 0.5);
+    if f.outlet_height < h_steep {
+        return Err(at(
+            &[k("trial"), k("funnel"), k("outlet_height")],
+            format!(
+                "expected the outlet above the heap: {} spheres make a heap up to {:.3} m high (a 50° \
+                 cone at a solid fraction of 0.5), which would bury an outlet at {} m and make the \
+                 angle the funnel's; found {} m",
+                t.count, h_steep, f.outlet_height, f.outlet_height
+            ),
+        ));
+    }
+    let (_, r_shallow) = super::funnel::heap_size(t, 30.0, 0.5);
+    if f.plate_diameter < 2.0 * r_shallow {
+        return Err(at(
+            &[k("trial"), k("funnel"), k("plate_diameter")],
+            format!(
+                "expected a plate wider than the heap's base: {} spheres spread up to {:.3} m across \
+                 (a 30° cone at a solid fraction of 0.5); found {} m",
+                t.count,
+                2.0 * r_shallow,
+                f.plate_diameter
+            ),
+        ));
+    }
     let m = &t.measure;
     if !(m.bin_diameters > 0.0
         && m.min_bins >= 3

@@ -8,6 +8,7 @@
 
 use super::file::{LoadedCampaign, TrialDef};
 use super::funnel::{trial_heights, trial_scene};
+use super::radii::max_radius;
 use super::{Arching, Observation, TrialOutcome, TrialRequest};
 use crate::campaign::design::DesignDef;
 use crate::campaign::file::{AnalysisDef, CampaignFile, ParameterDef, Scale};
@@ -308,6 +309,15 @@ fn outcome(
     };
     let heap = repose_of_log(&log, None, &options, Some(0.5 * t.funnel.plate_diameter))
         .map_err(|e| TrialRunError::Unmeasurable(id.to_string(), e.to_string()))?;
+    // a heap up to the outlet is joined to the soil in the funnel: its angle is the funnel's
+    let (outlet_z, d_max) = (trial_heights(t).0, 2.0 * max_radius(&t.radius));
+    if heap.repose.height >= outlet_z - d_max {
+        return Err(TrialRunError::Choked {
+            trial: id.to_string(),
+            height: heap.repose.height,
+            outlet: outlet_z,
+        });
+    }
     let at_rest = soilbin_log::read_summary(&log)
         .ok()
         .and_then(|s| {

@@ -311,6 +311,27 @@ pub struct Preflight {
     pub core_hours: f64,
     /// Estimated bytes of logs of the whole campaign.
     pub log_bytes: f64,
+    /// True when a trial may end before its end time (a heap's rest rule): the figures are then the
+    /// most it can take.
+    pub ends_early: bool,
+}
+
+impl Preflight {
+    /// In words: core-hours, what the probe measured, disk.
+    pub fn report(&self) -> String {
+        format!(
+            "{} trials, estimated {}{:.2} core-hours ({} steps a trial of {} particles; the probe took {:.2} s for {} steps on {} threads) and {:.0} MB of logs",
+            self.trials,
+            if self.ends_early { "at most " } else { "" },
+            self.core_hours,
+            self.steps_per_trial,
+            self.particles,
+            self.probe.0,
+            self.probe.1,
+            self.threads,
+            self.log_bytes / 1e6
+        )
+    }
 }
 
 /// Times `probe_steps` steps of the campaign's first trial (nothing written) and estimates the
@@ -364,6 +385,7 @@ pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
         core_hours: wall / steps as f64 * steps_per_trial as f64 * threads as f64 * trials as f64
             / 3600.0,
         log_bytes: per_trial_bytes * trials as f64,
+        ends_early: scene.time.until.is_some(),
     })
 }
 
