@@ -2,7 +2,7 @@
 //! the funnel trial and the surface-energy levels, read and checked with the file, line, column and
 //! field of every mistake.
 
-use super::radii::mean_radius;
+use super::radii::{heap_size, mean_radius};
 use serde::{Deserialize, Serialize};
 use soilbin_scene::error::{key, Seg};
 use soilbin_scene::parse_as;
@@ -379,7 +379,7 @@ fn check_trial(t: &TrialDef, at: &dyn Fn(&[Seg], String) -> SceneError) -> Resul
     }
     // the heap must not reach the outlet (its angle would be the funnel's) nor spill off the plate:
     // bounds at a steep 50° and a shallow 30°, both at a loose solid fraction of 0.5
-    let (h_steep, _) = super::funnel::heap_size(t, 50.0, 0.5);
+    let (h_steep, _) = heap_size(t.count, &t.radius, 50.0, 0.5);
     if f.outlet_height < h_steep {
         return Err(at(
             &[k("trial"), k("funnel"), k("outlet_height")],
@@ -391,7 +391,7 @@ fn check_trial(t: &TrialDef, at: &dyn Fn(&[Seg], String) -> SceneError) -> Resul
             ),
         ));
     }
-    let (_, r_shallow) = super::funnel::heap_size(t, 30.0, 0.5);
+    let (_, r_shallow) = heap_size(t.count, &t.radius, 30.0, 0.5);
     if f.plate_diameter < 2.0 * r_shallow {
         return Err(at(
             &[k("trial"), k("funnel"), k("plate_diameter")],

@@ -33,15 +33,6 @@ pub fn trial_heights(t: &TrialDef) -> (f64, f64, f64) {
     (z0, z0 + cone, z0 + cone + collar)
 }
 
-/// The heap a trial's fill makes on the plate as a cone of angle `angle_deg` at a solid fraction
-/// `solid`: (height, base radius) in m. V = π h³ / (3 tan² θ) for the bulk volume V.
-pub fn heap_size(t: &TrialDef, angle_deg: f64, solid: f64) -> (f64, f64) {
-    let v = t.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * mean_cube(&t.radius) / solid;
-    let tan = angle_deg.to_radians().tan();
-    let h = (3.0 * v * tan * tan / std::f64::consts::PI).cbrt();
-    (h, h / tan)
-}
-
 /// The scene of one trial: surface energy `gamma` (J/m²) on the soil's self-interaction, `seed`,
 /// logging to `mcap`.
 pub fn trial_scene(c: &LoadedCampaign, gamma: f64, seed: u64, mcap: &str) -> Scene {

@@ -42,3 +42,12 @@ pub fn mean_cube(r: &RadiusDef) -> f64 {
         }
     }
 }
+
+/// The heap `count` spheres of `r` make on a plate as a cone of angle `angle_deg` at a solid
+/// fraction `solid`: (height, base radius) in m. V = π h³ / (3 tan² θ) for the bulk volume V.
+pub fn heap_size(count: u64, r: &RadiusDef, angle_deg: f64, solid: f64) -> (f64, f64) {
+    let v = count as f64 * 4.0 / 3.0 * std::f64::consts::PI * mean_cube(r) / solid;
+    let tan = angle_deg.to_radians().tan();
+    let h = (3.0 * v * tan * tan / std::f64::consts::PI).cbrt();
+    (h, h / tan)
+}
