@@ -136,46 +136,48 @@ fn reduced_campaign_brackets_and_inverts() {
     }
 }
 
-#[test]
-fn impossible_funnel_is_refused_with_its_line() {
-    let dir = std::env::temp_dir().join(format!("soilbin-calibration-bad-{}", std::process::id()));
+/// Runs `soilbin calibrate` on the reduced campaign edited by `edit` in a folder of its own, expects
+/// it refused as bad input (exit 2) with the error at the line of `field`; returns the message and
+/// the folder.
+fn refused(name: &str, edit: impl Fn(String) -> String, field: &str) -> (String, PathBuf) {
+    let dir =
+        std::env::temp_dir().join(format!("soilbin-calibration-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let campaign = campaign_in(&dir, |t| {
-        t.replace("outlet_diameter: 0.10", "outlet_diameter: 0.02")
-    });
+    let campaign = campaign_in(&dir, edit);
     let out = Command::new(bin())
         .args(["calibrate", campaign.to_str().unwrap(), "--quiet"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    let text = std::fs::read_to_string(&campaign).unwrap();
+    let line = text.lines().position(|l| l.contains(field)).unwrap() + 1;
+    assert!(err.contains(&format!(":{line}:")), "line {line}: {err}");
+    (err, dir)
+}
+
+#[test]
+fn impossible_funnel_is_refused_with_its_line() {
+    let (err, _) = refused(
+        "bad",
+        |t| t.replace("outlet_diameter: 0.10", "outlet_diameter: 0.02"),
+        "outlet_diameter",
+    );
     assert!(
         err.contains("trial.funnel.outlet_diameter") && err.contains("4 mean particle diameters"),
         "{err}"
     );
-    let text = std::fs::read_to_string(&campaign).unwrap();
-    let line = text
-        .lines()
-        .position(|l| l.contains("outlet_diameter"))
-        .unwrap()
-        + 1;
-    assert!(err.contains(&format!(":{line}:")), "line {line}: {err}");
 }
 
 /// A fill whose heap would reach the outlet is refused before anything runs, at its line: 2,000
 /// spheres of 4–5 mm make a 50° heap about 0.128 m high, above the reduced funnel's 0.1 m outlet.
 #[test]
 fn a_buried_outlet_is_refused_with_its_line() {
-    let dir =
-        std::env::temp_dir().join(format!("soilbin-calibration-buried-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let campaign = campaign_in(&dir, |t| t.replace("count: 900", "count: 2000"));
-    let out = Command::new(bin())
-        .args(["calibrate", campaign.to_str().unwrap(), "--quiet"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (err, dir) = refused(
+        "buried",
+        |t| t.replace("count: 900", "count: 2000"),
+        "outlet_height",
+    );
     assert!(
         err.contains("trial.funnel.outlet_height") && err.contains("0.128 m high"),
         "{err}"
