@@ -588,6 +588,56 @@ fn factory_fills_a_box_deterministically() {
     }
 }
 
+/// More random tries per sphere change no fill that fitted with fewer (each sphere keeps the first
+/// free centre of the same stream) and let a fill that ran out of tries place more: how a scene near
+/// random insertion's limit is given room without moving any documented trial's particles.
+#[test]
+fn more_insertion_tries_keep_every_fill_that_fitted() {
+    let s = soil(0.5, 0.5, 0.0);
+    let bin = BoxInner::bin(DVec3::ZERO, DVec3::new(0.04, 0.04, 0.08));
+    let make = |count: u64, attempts: u32| {
+        let mut f = Factory::new(
+            "fill",
+            s.particle,
+            Region::Box {
+                min: DVec3::ZERO,
+                max: DVec3::new(0.04, 0.04, 0.04),
+            },
+            RadiusDistribution::Uniform {
+                min: 1.2e-3,
+                max: 1.8e-3,
+            },
+            Amount::Count(count),
+        )
+        .with_seed(5);
+        f.attempts = attempts;
+        SimulationBuilder::new(s.mats.clone())
+            .wall(Wall::fixed("bin", bin, s.wall))
+            .factory(f)
+            .build()
+    };
+    let key = |p: &Particles| {
+        let mut v: Vec<(u32, [u64; 4])> = (0..p.len())
+            .map(|i| {
+                let x = p.position[i];
+                let b = [x.x, x.y, x.z, p.radius[i]].map(f64::to_bits);
+                (p.id[i], b)
+            })
+            .collect();
+        v.sort_by_key(|e| e.0);
+        v
+    };
+    let few = make(1_000, 2_000).expect("1000 spheres fit with 2000 tries");
+    let many = make(1_000, 200_000).expect("and with more");
+    assert_eq!(key(few.particles()), key(many.particles()), "bit for bit");
+    let fitted = |attempts: u32| match make(2_000, attempts) {
+        Err(DemError::Insertion { fitted, .. }) => fitted,
+        other => panic!("2000 spheres (46 %) are over random insertion's limit: {other:?}"),
+    };
+    let (f200, f20k) = (fitted(200), fitted(20_000));
+    assert!(f20k > f200, "20000 tries fitted {f20k}, 200 tries {f200}");
+}
+
 /// A rate factory inserts by mass over time from its start, and a driven wall cannot be given a state
 /// while it has a prescribed motion.
 #[test]

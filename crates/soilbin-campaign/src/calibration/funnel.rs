@@ -19,6 +19,9 @@ use soilbin_scene::schema::{
     FactoryDef, GeometryDef, MotionDef, Output, RegionDef, Scene, ShapeDef, Time, UntilDef,
 };
 
+/// Random centres tried per sphere of the fill (the factory's default is 2,000).
+pub const FILL_ATTEMPTS: u32 = 200_000;
+
 /// The heights of the trial's parts (m): (outlet, funnel top, collar top).
 pub fn trial_heights(t: &TrialDef) -> (f64, f64, f64) {
     let f = &t.funnel;
@@ -68,7 +71,10 @@ pub fn trial_scene(c: &LoadedCampaign, gamma: f64, seed: u64, mcap: &str) -> Sce
         rate: None,
         mass_rate: None,
         velocity: (0.0, 0.0, 0.0),
-        attempts: None,
+        // the collar holds the fill at a solid fraction of 0.25, near random insertion's limit for
+        // a ± 20 % spread: more tries than the default (2,000) for the last spheres, which moves no
+        // fill that fitted with fewer (each sphere keeps the first free centre of its stream)
+        attempts: Some(FILL_ATTEMPTS),
     };
     Scene {
         name: format!("{}-gamma{gamma:.4}-seed{seed}", c.def.name),
