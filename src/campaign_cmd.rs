@@ -4,7 +4,7 @@ use crate::CliError;
 use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
-    analysis::analyse, load_campaign_file, plan, plan::preflight, plan::verify_calibrated, run_all,
+    analysis::analyse, load_campaign_file, plan, plan::preflight, refine::verify_round, run_all,
     run_trial, status, TrialState,
 };
 use std::path::PathBuf;
@@ -98,13 +98,15 @@ pub enum Action {
         /// The campaign directory.
         dir: PathBuf,
     },
-    /// Add verification trials with fresh seeds at the calibrated point of the last `analyse`.
+    /// Add a verification round with fresh seeds at the calibrated point; a finished round that
+    /// failed its test first joins the design (the fit refined with it) and the point is found again.
     Verify {
         /// The campaign directory.
         dir: PathBuf,
-        /// Seeds (trials) to add.
-        #[arg(long, default_value_t = 5)]
-        seeds: u32,
+        /// Seeds (trials) to add [default: 5; after a failed round, what its scatter asks for the
+        /// campaign's power, at most 20].
+        #[arg(long)]
+        seeds: Option<u32>,
     },
 }
 
@@ -184,14 +186,8 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
             }
         }
         Action::Verify { dir, seeds } => {
-            let (values, added) = verify_calibrated(&dir, seeds).map_err(CliError::input)?;
-            println!(
-                "{} verification trials added at {values:?} ({} … {}); run them with `soilbin campaign run {}`",
-                added.len(),
-                added.first().map(|t| t.id.as_str()).unwrap_or(""),
-                added.last().map(|t| t.id.as_str()).unwrap_or(""),
-                dir.display()
-            );
+            let round = verify_round(&dir, seeds).map_err(CliError::input)?;
+            print!("{}", round.report(&dir));
         }
     }
     Ok(())

@@ -333,6 +333,53 @@ fn a_calibration_inverts_and_its_verification_meets_the_target() {
     );
 }
 
+/// A verification not shown equivalent is not the answer: `campaign verify` refuses while its
+/// round runs, then folds the failed round into the design (its trials a design point), finds the
+/// calibrated point again — elsewhere, because the fit now holds the failed trials — and sends fresh
+/// seeds there. The margin (1e-5 N, far below the 300 radii's scatter) makes the first round fail.
+#[test]
+fn a_failed_verification_refines_the_design() {
+    let root = temp_dir("refine");
+    let file = calibration_file(
+        &root,
+        r#"        Parameter(path: "materials.soil.density", range: (2000.0, 2800.0), name: Some("density")),"#,
+        "Grid(4)",
+        r#"Calibrate(targets: {
+            "floor_fz": MeanSd(mean: -0.235, sd: 0.002, n: 5, margin: 0.00001),
+        })"#,
+    );
+    let dir = root.join("runs");
+    let d = dir.to_str().unwrap();
+    let f = file.to_str().unwrap();
+    soilbin(&["campaign", "plan", f, "--dir", d, "--probe-steps", "0"]);
+    soilbin(&["campaign", "run", d, "--quiet"]);
+    soilbin(&["campaign", "verify", d, "--seeds", "3"]);
+    let early = soilbin_fails(&["campaign", "verify", d]);
+    assert!(
+        early.contains("have not finished (0004, 0005, 0006)"),
+        "{early}"
+    );
+    soilbin(&["campaign", "run", d, "--quiet"]);
+    let out = soilbin(&["campaign", "verify", d, "--seeds", "2"]);
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        text.contains("was not shown equivalent for floor_fz") && text.contains("2 verification"),
+        "{text}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    let trials = m["trials"].as_array().unwrap();
+    let flag = |t: &serde_json::Value, k: &str| t[k].as_bool().unwrap_or(false);
+    let refined: Vec<_> = trials.iter().filter(|t| flag(t, "refined")).collect();
+    let fresh: Vec<_> = trials.iter().filter(|t| flag(t, "verification")).collect();
+    assert_eq!(refined.len(), 3, "{m}");
+    assert!(refined.iter().all(|t| !flag(t, "verification")), "{m}");
+    let seeds: Vec<u64> = fresh.iter().map(|t| t["seed"].as_u64().unwrap()).collect();
+    assert_eq!(seeds, [1004, 1005], "fresh seeds, not the folded round's");
+    let (old, new) = (&refined[0]["values"][0], &fresh[0]["values"][0]);
+    assert_ne!(old, new, "the point is found again from the refined fit");
+}
+
 /// Two parameters and one target: not a point but a curve, and the analysis says a second
 /// response is needed.
 #[test]

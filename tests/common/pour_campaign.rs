@@ -81,3 +81,11 @@ pub fn result(dir: &Path, k: usize) -> serde_json::Value {
     let text = std::fs::read_to_string(&p).unwrap_or_else(|_| panic!("{}", p.display()));
     serde_json::from_str(&text).unwrap()
 }
+
+/// Runs soilbin expecting it to fail; its stderr.
+#[allow(dead_code)]
+pub fn soilbin_fails(args: &[&str]) -> String {
+    let out = Command::new(bin()).args(args).output().unwrap();
+    assert!(!out.status.success(), "soilbin {args:?} should have failed");
+    String::from_utf8_lossy(&out.stderr).to_string()
+}

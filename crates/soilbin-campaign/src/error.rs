@@ -206,4 +206,7 @@ pub enum PlanError {
     /// A trial's log cannot be written or read.
     #[error("{0}")]
     Log(String),
+    /// Verification trials cannot be added now (what is missing, and what to do).
+    #[error("cannot verify: {0}")]
+    Verify(String),
 }

@@ -85,10 +85,11 @@ impl Fitted {
         }
     }
 
-    /// Fits `kind` to the design points; None when they do not determine it ([`why_not`] says so).
-    fn fit(kind: SurrogateDef, pts: &[(Vec<f64>, f64)]) -> Option<Fitted> {
+    /// Fits `kind` to the design points, the quadratic weighing each by its seeds (`weights`, the
+    /// process takes the means as they are); None when they do not determine it ([`why_not`]).
+    fn fit(kind: SurrogateDef, pts: &[(Vec<f64>, f64)], weights: &[f64]) -> Option<Fitted> {
         match kind {
-            SurrogateDef::Quadratic => Surface::fit(pts).map(Fitted::Quadratic),
+            SurrogateDef::Quadratic => Surface::fit_weighted(pts, weights).map(Fitted::Quadratic),
             SurrogateDef::GaussianProcess => GaussianProcess::fit(pts).map(Fitted::GaussianProcess),
         }
     }
@@ -121,12 +122,9 @@ pub struct Calibrated {
 }
 
 /// Each design point's (unit coordinates, mean response) over its seeds, verification trials left
-/// out; and the pooled seed-to-seed SD where points have several seeds.
-fn design_points(
-    m: &Manifest,
-    results: &Results,
-    name: &str,
-) -> (Vec<(Vec<f64>, f64)>, Option<f64>) {
+/// out (a failed verification's trials are design trials: `campaign verify` refined the design
+/// with them); each point's weight, its seeds over the fewest any point has.
+fn design_points(m: &Manifest, results: &Results, name: &str) -> (Vec<(Vec<f64>, f64)>, Vec<f64>) {
     let mut by: BTreeMap<usize, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     for (t, r) in m.trials.iter().zip(results) {
         if t.verification {
@@ -139,19 +137,16 @@ fn design_points(
                 .push(*v);
         }
     }
-    let (mut ss, mut df) = (0.0, 0.0);
-    for (_, ys) in by.values() {
-        if ys.len() > 1 {
-            let s = Sample::of(ys);
-            ss += s.sd * s.sd * (s.n - 1.0);
-            df += s.n - 1.0;
-        }
-    }
+    let fewest = by.values().map(|(_, ys)| ys.len()).min().unwrap_or(1) as f64;
+    let weights = by
+        .values()
+        .map(|(_, ys)| ys.len() as f64 / fewest)
+        .collect();
     let points = by
         .into_values()
         .map(|(u, ys)| (u, ys.iter().sum::<f64>() / ys.len() as f64))
         .collect();
-    (points, (df > 0.0).then(|| (ss / df).sqrt()))
+    (points, weights)
 }
 
 /// d value / d u of a parameter at fraction u.
@@ -176,8 +171,8 @@ pub fn calibrate(
     let mut surfaces = BTreeMap::new();
     let mut undetermined = Vec::new();
     for name in cal.targets.keys() {
-        let (pts, _) = design_points(m, results, name);
-        match Fitted::fit(cal.surrogate, &pts) {
+        let (pts, weights) = design_points(m, results, name);
+        match Fitted::fit(cal.surrogate, &pts, &weights) {
             Some(s) => {
                 surfaces.insert(name.clone(), s);
             }

@@ -60,8 +60,24 @@ impl Surface {
     /// Fits the quadratic to (u, y) points; None when they do not determine it (too few points, or
     /// a design that does not reach the curvature, like a 2-level grid).
     pub fn fit(points: &[(Vec<f64>, f64)]) -> Option<Surface> {
-        let x: Vec<Vec<f64>> = points.iter().map(|p| quadratic_terms(&p.0)).collect();
-        let y: Vec<f64> = points.iter().map(|p| p.1).collect();
+        Surface::fit_weighted(points, &vec![1.0; points.len()])
+    }
+
+    /// [`Surface::fit`] by weighted least squares, point i weighing `weights[i]`: a mean over n_i
+    /// seeds weighs n_i / n_min (its variance is σ²/n_i), so a verification's seeds folded into
+    /// the design (`campaign verify` after a failed test) count as that many trials, not one. `s`
+    /// is then the scatter of a point of weight 1. Unit weights give the unweighted fit's bits.
+    pub fn fit_weighted(points: &[(Vec<f64>, f64)], weights: &[f64]) -> Option<Surface> {
+        if weights.len() != points.len() || weights.iter().any(|w| !(*w > 0.0 && w.is_finite())) {
+            return None;
+        }
+        let root: Vec<f64> = weights.iter().map(|w| w.sqrt()).collect();
+        let x: Vec<Vec<f64>> = points
+            .iter()
+            .zip(&root)
+            .map(|(p, r)| quadratic_terms(&p.0).into_iter().map(|a| a * r).collect())
+            .collect();
+        let y: Vec<f64> = points.iter().zip(&root).map(|(p, r)| p.1 * r).collect();
         let p = x.first()?.len();
         if points.len() < p + 1 {
             return None;
@@ -76,8 +92,18 @@ impl Surface {
         }
         let pred = |row: &Vec<f64>| row.iter().zip(&beta).map(|(a, b)| a * b).sum::<f64>();
         let ss: f64 = x.iter().zip(&y).map(|(r, yi)| (yi - pred(r)).powi(2)).sum();
-        let mean = y.iter().sum::<f64>() / y.len() as f64;
-        let st: f64 = y.iter().map(|yi| (yi - mean).powi(2)).sum();
+        let w_sum: f64 = weights.iter().sum();
+        let mean = points
+            .iter()
+            .zip(weights)
+            .map(|(p, w)| w * p.1)
+            .sum::<f64>()
+            / w_sum;
+        let st: f64 = points
+            .iter()
+            .zip(weights)
+            .map(|(p, w)| w * (p.1 - mean).powi(2))
+            .sum();
         Some(Surface {
             s: (ss / (points.len() - p) as f64).sqrt(),
             r2: if st > 0.0 { 1.0 - ss / st } else { 1.0 },
@@ -451,5 +477,45 @@ mod tests {
             .map(|u| (u.to_vec(), u[0] + u[1]))
             .collect();
         assert!(Surface::fit(&pts).is_none());
+    }
+
+    /// A point that is the mean of four seeds weighs as four trials: the weighted fit of the means
+    /// equals the plain fit of every trial (same coefficients to rounding), and a misfitting point's
+    /// pull on the surface grows with its weight.
+    #[test]
+    fn a_mean_of_four_seeds_weighs_as_four_trials() {
+        let f = |u: &[f64]| 30.0 + 10.0 * u[0] + 4.0 * u[1] - 3.0 * u[0] * u[0] + u[0] * u[1];
+        let noise = [0.3, -0.2, 0.5, -0.1];
+        let mut trials = points(f, 2);
+        let centre = vec![0.4, 0.6];
+        for e in noise {
+            trials.push((centre.clone(), f(&centre) + 1.0 + e));
+        }
+        let mut means = points(f, 2);
+        means.push((
+            centre.clone(),
+            f(&centre) + 1.0 + noise.iter().sum::<f64>() / 4.0,
+        ));
+        let mut w = vec![1.0; means.len()];
+        w[means.len() - 1] = 4.0;
+        let all = Surface::fit(&trials).unwrap();
+        let weighted = Surface::fit_weighted(&means, &w).unwrap();
+        for (a, b) in all.beta.iter().zip(&weighted.beta) {
+            assert!(
+                (a - b).abs() < 1e-9,
+                "{:?} against {:?}",
+                all.beta,
+                weighted.beta
+            );
+        }
+        let plain = Surface::fit(&means).unwrap();
+        let (at_w, at_1) = (weighted.value(&centre), plain.value(&centre));
+        assert!(
+            at_w - f(&centre) > at_1 - f(&centre) + 0.05,
+            "{at_w} {at_1}"
+        );
+        let unit = Surface::fit_weighted(&means, &vec![1.0; means.len()]).unwrap();
+        assert_eq!(unit, plain, "unit weights, the same bits");
+        assert!(Surface::fit_weighted(&means, &[1.0]).is_none());
     }
 }

@@ -10,7 +10,8 @@
 //! The rooms: [`file`] (the campaign file), [`design`] (where the points go), [`plan`] (trial scenes
 //! and the manifest), [`trial`] (one trial: lock, resume, responses), [`runner`] (this machine, and
 //! the status), [`slurm`] (job arrays), [`responses`] (numbers from logs; [`shear`] for the shear box), [`analysis`] ([`mohr`]
-//! for the Mohr–Coulomb envelope; [`inversion`] and [`gp`] for the calibration's surrogates).
+//! for the Mohr–Coulomb envelope; [`inversion`] and [`gp`] for the calibration's surrogates; [`refine`]
+//! for its verification rounds).
 
 pub mod analysis;
 pub mod calibrate;
@@ -24,6 +25,7 @@ pub mod material;
 pub mod mohr;
 pub mod plan;
 pub mod profile;
+pub mod refine;
 pub mod responses;
 pub mod runner;
 pub mod shear;

@@ -58,6 +58,10 @@ pub struct TrialEntry {
     /// A verification trial at a calibrated point (fresh seeds), not part of the design.
     #[serde(default)]
     pub verification: bool,
+    /// A verification trial whose test failed, made a design trial by `campaign verify`: the design
+    /// refined with it (its point joins the fit).
+    #[serde(default)]
+    pub refined: bool,
 }
 
 /// A campaign directory's manifest: everything `run`, `trial`, `status` and `analyse` need.
@@ -87,6 +91,15 @@ impl Manifest {
             path,
             reason: e.to_string(),
         })
+    }
+
+    /// Writes `dir/manifest.json` (atomically).
+    pub fn write(&self, dir: &Path) -> Result<(), PlanError> {
+        let json = serde_json::to_string_pretty(self).map_err(|e| PlanError::Manifest {
+            path: dir.join(MANIFEST),
+            reason: e.to_string(),
+        })?;
+        write_atomically(&dir.join(MANIFEST), json.as_bytes())
     }
 
     /// The folder of trial `index`.
@@ -256,6 +269,7 @@ pub fn plan(c: &LoadedCampaignFile, dir: &Path) -> Result<Planned, PlanError> {
                 values: values.clone(),
                 morris: p.morris,
                 verification: false,
+                refined: false,
             });
         }
     }
@@ -270,11 +284,7 @@ pub fn plan(c: &LoadedCampaignFile, dir: &Path) -> Result<Planned, PlanError> {
         path: dir.join("campaign.ron"),
         source,
     })?;
-    let json = serde_json::to_string_pretty(&manifest).map_err(|e| PlanError::Manifest {
-        path: dir.join(MANIFEST),
-        reason: e.to_string(),
-    })?;
-    write_atomically(&dir.join(MANIFEST), json.as_bytes())?;
+    manifest.write(dir)?;
     Ok(Planned {
         manifest,
         dir: dir.to_path_buf(),
@@ -393,29 +403,11 @@ pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
 /// campaign in `dir`: a new point, built from the first trial's scene; returns the new trials.
 pub fn verify(dir: &Path, values: &[f64], seeds: u32) -> Result<Vec<TrialEntry>, PlanError> {
     let m = Manifest::read(dir)?;
-    let first_seed = 1001 + m.trials.iter().filter(|t| t.verification).count() as u64;
+    // seeds are fresh across rounds: those of a failed round folded into the design count too
+    let used = m.trials.iter().filter(|t| t.verification || t.refined);
+    let first_seed = 1001 + used.count() as u64;
     let seeds: Vec<u64> = (first_seed..first_seed + seeds as u64).collect();
     add_trials(dir, values, &seeds, true)
-}
-
-/// [`verify`] at the calibrated point of the last `campaign analyse` (`analysis/calibrated.json`);
-/// returns the point and the new trials.
-pub fn verify_calibrated(dir: &Path, seeds: u32) -> Result<(Vec<f64>, Vec<TrialEntry>), PlanError> {
-    let path = dir.join("analysis/calibrated.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| PlanError::Manifest {
-        path: path.clone(),
-        reason: format!("{e} (run `soilbin campaign analyse` on a calibration first)"),
-    })?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| PlanError::Manifest {
-        path: path.clone(),
-        reason: e.to_string(),
-    })?;
-    let values: Vec<f64> = v["values"]
-        .as_array()
-        .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-        .unwrap_or_default();
-    let added = verify(dir, &values, seeds)?;
-    Ok((values, added))
 }
 
 /// Adds trials at the parameter values `values` with the given `seeds` to the campaign in `dir`,
@@ -505,15 +497,12 @@ pub fn add_trials(
             values: values.to_vec(),
             morris: None,
             verification,
+            refined: false,
         };
         m.trials.push(t.clone());
         added.push(t);
     }
-    let json = serde_json::to_string_pretty(&m).map_err(|e| PlanError::Manifest {
-        path: dir.join(MANIFEST),
-        reason: e.to_string(),
-    })?;
-    write_atomically(&dir.join(MANIFEST), json.as_bytes())?;
+    m.write(dir)?;
     Ok(added)
 }
 
