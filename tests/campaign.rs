@@ -235,33 +235,35 @@ fn calibration_file(dir: &Path, parameters: &str, design: &str, analysis: &str) 
     file
 }
 
+/// A calibration of the particle density against a floor force of −0.235 N (TOST margin `margin`,
+/// newtons) over `design`, planned and run in a new folder `name`; the campaign directory.
+fn density_calibration(name: &str, design: &str, margin: f64) -> PathBuf {
+    let root = temp_dir(name);
+    let file = calibration_file(
+        &root,
+        r#"        Parameter(path: "materials.soil.density", range: (2000.0, 2800.0), name: Some("density")),"#,
+        design,
+        &format!(
+            r#"Calibrate(targets: {{
+            "floor_fz": MeanSd(mean: -0.235, sd: 0.002, n: 5, margin: {margin}),
+        }})"#
+        ),
+    );
+    let dir = root.join("runs");
+    let (f, d) = (file.to_str().unwrap(), dir.to_str().unwrap());
+    soilbin(&["campaign", "plan", f, "--dir", d, "--probe-steps", "0"]);
+    soilbin(&["campaign", "run", d, "--quiet"]);
+    dir
+}
+
 /// A calibration of the particle density against a target floor force: the surface is inverted,
 /// the verification trials at the calibrated density (fresh seeds) meet the target by TOST within a
 /// margin of 5 % of the force (the random draw of 300 radii alone moves the bed's weight by about
 /// 1.5 %), and the calibrated material file carries the value and who made it.
 #[test]
 fn a_calibration_inverts_and_its_verification_meets_the_target() {
-    let root = temp_dir("calibrate");
-    let file = calibration_file(
-        &root,
-        r#"        Parameter(path: "materials.soil.density", range: (2000.0, 2800.0), name: Some("density")),"#,
-        "Grid(5)",
-        r#"Calibrate(targets: {
-            "floor_fz": MeanSd(mean: -0.235, sd: 0.002, n: 5, margin: 0.012),
-        })"#,
-    );
-    let dir = root.join("runs");
+    let dir = density_calibration("calibrate", "Grid(5)", 0.012);
     let d = dir.to_str().unwrap();
-    soilbin(&[
-        "campaign",
-        "plan",
-        file.to_str().unwrap(),
-        "--dir",
-        d,
-        "--probe-steps",
-        "0",
-    ]);
-    soilbin(&["campaign", "run", d, "--quiet"]);
     let a = soilbin(&["campaign", "analyse", d]);
     let text = String::from_utf8_lossy(&a.stdout).to_string();
     let density: f64 = text
@@ -339,20 +341,8 @@ fn a_calibration_inverts_and_its_verification_meets_the_target() {
 /// seeds there. The margin (1e-5 N, far below the 300 radii's scatter) makes the first round fail.
 #[test]
 fn a_failed_verification_refines_the_design() {
-    let root = temp_dir("refine");
-    let file = calibration_file(
-        &root,
-        r#"        Parameter(path: "materials.soil.density", range: (2000.0, 2800.0), name: Some("density")),"#,
-        "Grid(4)",
-        r#"Calibrate(targets: {
-            "floor_fz": MeanSd(mean: -0.235, sd: 0.002, n: 5, margin: 0.00001),
-        })"#,
-    );
-    let dir = root.join("runs");
+    let dir = density_calibration("refine", "Grid(4)", 0.00001);
     let d = dir.to_str().unwrap();
-    let f = file.to_str().unwrap();
-    soilbin(&["campaign", "plan", f, "--dir", d, "--probe-steps", "0"]);
-    soilbin(&["campaign", "run", d, "--quiet"]);
     soilbin(&["campaign", "verify", d, "--seeds", "3"]);
     let early = soilbin_fails(&["campaign", "verify", d]);
     assert!(
