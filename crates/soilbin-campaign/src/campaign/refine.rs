@@ -88,7 +88,7 @@ pub fn fold_verification(m: &mut Manifest) -> Option<(Vec<f64>, usize)> {
 /// [`MAX_ROUND_SEEDS`]) at the calibrated point, after folding a failed last round into the design
 /// and analysing again. Refused while trials of the last round have not finished.
 pub fn verify_round(dir: &Path, seeds: Option<u32>) -> Result<VerifyRound, PlanError> {
-    let m = Manifest::read(dir)?;
+    let mut m = Manifest::read(dir)?;
     let pending: Vec<&str> = m
         .trials
         .iter()
@@ -105,21 +105,15 @@ pub fn verify_round(dir: &Path, seeds: Option<u32>) -> Result<VerifyRound, PlanE
     }
     let mut a = analyse(dir)?;
     let mut refined = None;
-    let failed: Vec<String> = a
-        .calibration
-        .iter()
-        .flat_map(|c| &c.verdicts)
+    let verdicts = a.calibration.iter().flat_map(|c| &c.verdicts);
+    let failed: Vec<String> = verdicts
+        .clone()
         .filter(|v| !v.tost.equivalent)
         .map(|v| v.response.clone())
         .collect();
+    let seeds_needed = verdicts.filter_map(|v| v.seeds_needed).max();
     if !failed.is_empty() {
-        let seeds_needed = a
-            .calibration
-            .iter()
-            .flat_map(|c| &c.verdicts)
-            .filter_map(|v| v.seeds_needed)
-            .max();
-        let mut m = Manifest::read(dir)?;
+        // `analyse` reads the manifest and writes only analysis/: the one read above is current
         if let Some((values, trials)) = fold_verification(&mut m) {
             m.write(dir)?;
             refined = Some(Refinement {
