@@ -4,7 +4,8 @@
 //! appends JSON lines to target/bench/reference_bed.jsonl for `benches/ratio.py`.
 //!
 //! `cargo bench --bench reference_bed -- [--bed 5k|45k] [--data DIR] [--settle-steps N] [--steps N]
-//! [--model coh|nocoh] [--rolling Standard|RelativeSpin] [--threads 1|2] [--settled FILE] [--repeat N]`
+//! [--model coh|nocoh] [--rolling Standard|RelativeSpin|StandardNoLimiter|Epsd] [--threads 1|2]
+//! [--settled FILE] [--repeat N]` (`Epsd` with a damping ratio of 0.3, as `benches/cross-code/pour.sh`)
 //! With `--data DIR`, DIR/bed5k.data and DIR/bed45k.data from `benches/peers/make_bed.py` are read (the peers'
 //! exact lattice); otherwise soilbin draws the same lattice with its own generator.
 
@@ -100,12 +101,27 @@ fn main() {
             d.max_speed
         );
         let steps = steps_override.unwrap_or(timed);
-        for (model, gamma, rolling) in [
+        let mut cases = vec![
             ("coh", bed::GAMMA, RollingModel::Standard),
             ("nocoh", 0.0, RollingModel::Standard),
             ("coh", bed::GAMMA, RollingModel::RelativeSpin),
-        ] {
-            let roll = format!("{rolling:?}");
+        ];
+        // the other rolling models run only when `--rolling` names them (thread scaling of every
+        // model; the peers have no counterpart in `peers.sh`)
+        match only_rolling.as_deref() {
+            Some("StandardNoLimiter") => {
+                cases.push(("coh", bed::GAMMA, RollingModel::StandardNoLimiter))
+            }
+            Some("Epsd") => {
+                cases.push(("coh", bed::GAMMA, RollingModel::Epsd { damping_ratio: 0.3 }))
+            }
+            _ => {}
+        }
+        for (model, gamma, rolling) in cases {
+            let roll = match rolling {
+                RollingModel::Epsd { .. } => "Epsd".to_string(),
+                other => format!("{other:?}"),
+            };
             if only_model.as_deref().is_some_and(|m| m != model)
                 || only_rolling.as_deref().is_some_and(|r| r != roll)
             {

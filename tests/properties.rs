@@ -5,7 +5,7 @@
 //!   triangles, a coplanar one by none, a boundary edge by its own, every vertex by at most one; and a
 //!   sphere near a random height field never keeps two contacts at one point;
 //! - the cell grid's pair list against the brute-force search of all pairs, for random polydisperse
-//!   clouds (overlaps, clusters, radii over a factor of 5).
+//!   clouds in boxes of three independent sides (overlaps, clusters, radii over a factor of 5).
 
 mod common;
 
@@ -169,13 +169,16 @@ proptest! {
 }
 
 fn cloud() -> impl Strategy<Value = (Vec<(DVec3, f64)>, f64)> {
-    (2usize..250, 1.0..5.0f64, 0.01..0.2f64, 0.0..0.5f64).prop_flat_map(
-        |(n, spread, size, skin)| {
+    // each side of the box drawn on its own, so that the grid's axes come in every order (the axis
+    // with the fewest cells varies fastest)
+    let sides = (0.01..0.2f64, 0.01..0.2f64, 0.01..0.2f64);
+    (2usize..250, 1.0..5.0f64, sides, 0.0..0.5f64).prop_flat_map(
+        |(n, spread, (sx, sy, sz), skin)| {
             let r_min = 1e-3;
             (
                 prop::collection::vec(
                     (
-                        (0.0..size, 0.0..size, 0.0..size).prop_map(|(x, y, z)| DVec3::new(x, y, z)),
+                        (0.0..sx, 0.0..sy, 0.0..sz).prop_map(|(x, y, z)| DVec3::new(x, y, z)),
                         r_min..r_min * spread,
                     ),
                     n,
