@@ -29,6 +29,7 @@ PY
 ticks() { awk '/^cpu /{s=0; for(i=2;i<=9;i++) s+=$i; print s, $9}' /proc/stat; }
 printf "| run | wall (s) | particle-steps/s | of the bed alone | steal %% |\n|---|---|---|---|---|\n"
 base=""
+engine=""
 for case in no-arm block duckbill; do
   case $case in
     no-arm) scene="$RUNS/no-arm.ron"; out="$RUNS/no-arm.mcap" ;;
@@ -36,7 +37,9 @@ for case in no-arm block duckbill; do
     duckbill) scene=scenes/transplanting-duckbill-240rpm.ron; out="$RUNS/duckbill.mcap" ;;
   esac
   t0=$(ticks)
-  line=$($BIN run "$scene" --out "$out" --threads "$THREADS" --quiet 2>&1 | grep -m1 "particle-steps/s")
+  all=$($BIN run "$scene" --out "$out" --threads "$THREADS" --quiet 2>&1)
+  line=$(echo "$all" | grep -m1 "particle-steps/s")
+  engine="$engine$case: $(echo "$all" | grep -m1 "^wall clock")"$'\n'
   t1=$(ticks)
   python3 - "$case" "$line" "$t0" "$t1" "${base:-0}" <<'PY'
 import re, sys
@@ -50,3 +53,5 @@ print(f"| {case} | {wall:.1f} | {rate:.3e} | {rate / base:.2f} | {steal:.1f} |")
 PY
   [ -n "$base" ] || base=$(echo "$line" | sed -E 's/.* ([0-9.e+]+) particle-steps\/s.*/\1/')
 done
+# where each run's wall clock went (the engine's stage timers, `soilbin run`'s second line)
+printf "\n%s" "$engine"

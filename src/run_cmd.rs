@@ -55,6 +55,7 @@ pub fn run(
         )));
     }
     println!("done: {msg}");
+    println!("{}", o.report.engine_line());
     o.peaks_line().iter().for_each(|l| println!("{l}"));
     match &o.plots {
         Ok(files) => files.iter().for_each(|f| println!("wrote {}", f.display())),

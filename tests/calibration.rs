@@ -257,6 +257,21 @@ fn a_funnel_trial_restarted_stops_where_the_straight_one_does() {
         "the reduced trial comes to rest well before {max_time} s: {:?}",
         straight.report.time
     );
+    // where the run's time went: the engine's stages over the run, inside its wall clock, and the
+    // rebuilds of a heap that is still pouring
+    let engine = &straight.report.engine;
+    assert!(engine.rebuilds > 0, "a pouring heap rebuilds its lists");
+    assert!(engine.stages.pair_forces > std::time::Duration::ZERO);
+    assert!(
+        engine.stages.total().as_secs_f64() <= straight.report.wall_clock,
+        "{engine:?} beyond {} s",
+        straight.report.wall_clock
+    );
+    let line = straight.report.engine_line();
+    assert!(
+        line.contains(&format!("({} full,", engine.rebuilds)),
+        "{line}"
+    );
     let cut = straight.report.time - 0.2;
     let first = run(&write("first", &|_| {}), Some(cut));
     assert!(!first.report.at_rest && first.report.time < straight.report.time);

@@ -57,6 +57,6 @@ pub use error::{CosimError, DriveError, RunError, SinkError};
 pub use frame::{ArmPoints, MechanismFrame, SoilResistance};
 pub use rest::{RestRule, RestState};
 pub use run::{
-    Extremes, Finished, OutputPlan, Progress, ResistancePeaks, Run, RunReport, StopFlag,
+    EngineTime, Extremes, Finished, OutputPlan, Progress, ResistancePeaks, Run, RunReport, StopFlag,
 };
 pub use sink::{DiagnosticsSample, MemorySink, ProbeSample, Sink};

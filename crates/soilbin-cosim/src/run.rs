@@ -14,7 +14,7 @@ use crate::drive::ArmDrive;
 use crate::error::{RunError, SinkError};
 use crate::rest::{RestRule, RestState};
 use crate::sink::{DiagnosticsSample, ProbeSample, Sink};
-use soilbin_dem::{DemError, Simulation};
+use soilbin_dem::{DemError, Simulation, StageTimes};
 use soilbin_mech::MechanismSample;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -159,9 +159,45 @@ pub struct RunReport {
     pub two_way: bool,
     /// True when the run ended by its rest rule before its end time.
     pub at_rest: bool,
+    /// Where the engine's time went during the run.
+    pub engine: EngineTime,
+}
+
+/// The engine's stage timers and neighbour rebuilds over one run (from its first record to its
+/// last): what `soilbin run` prints beside the rate, so a slow run shows where its time went.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EngineTime {
+    /// Wall-clock time in each stage of the step.
+    pub stages: StageTimes,
+    /// Full neighbour rebuilds (re-sort, pair and wall lists).
+    pub rebuilds: u64,
+    /// Rebuilds of the particle–wall list alone (a tool moved, the particles did not).
+    pub wall_rebuilds: u64,
 }
 
 impl RunReport {
+    /// One line of where the wall clock went: each engine stage's share, the rest (the drive, the
+    /// multibody, the records) and the rebuild counts.
+    pub fn engine_line(&self) -> String {
+        let e = &self.engine;
+        let total = self.wall_clock.max(1e-9);
+        let share = |d: Duration| 100.0 * d.as_secs_f64() / total;
+        let st = &e.stages;
+        let other = 100.0 - share(st.total());
+        format!(
+            "wall clock: pair forces {:.0} %, walls {:.0} %, gather and kick {:.0} %, kick and drift {:.0} %, neighbour rebuilds {:.0} % ({} full, {} of the tool lists alone), the rest {:.0} % (drive, multibody, records {:.1} s)",
+            share(st.pair_forces),
+            share(st.wall_forces),
+            share(st.gather_kick),
+            share(st.kick_drift),
+            share(st.rebuild),
+            e.rebuilds,
+            e.wall_rebuilds,
+            other,
+            self.sink_time
+        )
+    }
+
     /// Particle-steps per wall-clock second.
     pub fn rate(&self) -> f64 {
         self.particle_steps / self.wall_clock.max(1e-9)
@@ -238,6 +274,8 @@ pub struct Run<S: Sink> {
     sink_failed: bool,
     total_steps: u64,
     particle_steps: f64,
+    /// The rebuild counters when the run began (full, tool lists alone).
+    rebuilds_at_start: (u64, u64),
     sink_time: Duration,
     peaks: ResistancePeaks,
     touched: bool,
@@ -280,6 +318,7 @@ impl<S: Sink> Run<S> {
             sink_failed: false,
             total_steps,
             particle_steps: 0.0,
+            rebuilds_at_start: (0, 0),
             sink_time: Duration::ZERO,
             peaks: ResistancePeaks::default(),
             touched: false,
@@ -344,6 +383,9 @@ impl<S: Sink> Run<S> {
         }
         self.begun = true;
         self.started = Instant::now();
+        self.sim.reset_stage_times();
+        let nb = self.sim.neighbours();
+        self.rebuilds_at_start = (nb.rebuilds, nb.wall_rebuilds);
         let r = self.timed(|r| {
             r.sink.start(&r.sim)?;
             r.record_series()?;
@@ -474,6 +516,11 @@ impl<S: Sink> Run<S> {
             mechanism: std::mem::take(&mut self.mechanism),
             two_way: self.drive.is_two_way(),
             at_rest: self.rest.at_rest,
+            engine: EngineTime {
+                stages: self.sim.stage_times(),
+                rebuilds: self.sim.neighbours().rebuilds - self.rebuilds_at_start.0,
+                wall_rebuilds: self.sim.neighbours().wall_rebuilds - self.rebuilds_at_start.1,
+            },
         };
         let finished = Finished {
             report,

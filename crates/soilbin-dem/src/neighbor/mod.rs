@@ -231,44 +231,28 @@ pub struct Neighbours {
     scratch: PermuteScratch,
     #[serde(skip)]
     counts: Vec<u32>,
+    /// Each chunk of [`ROW_CHUNK`] rows' candidate partners, found once per rebuild and copied into
+    /// the list (scratch, reused).
+    #[serde(skip)]
+    found: Vec<Vec<u32>>,
 }
 
-/// The cell grid. Its axes are the world's, ordered by the number of cells along them: the axis
-/// with the fewest cells varies fastest in the linear cell index and the one with the most
-/// slowest, so that a cell's forward neighbours (and so a row's partners, the particles being
-/// sorted by cell) lie as few particles away as the box allows — in a long bin the neighbour along
-/// its length is one cross-section of cells away, not one plan layer.
 #[derive(Clone, Copy)]
 struct Grid {
     origin: DVec3,
     inv_h: f64,
-    /// Cells along each grid axis, fastest first.
     dims: [usize; 3],
-    /// The world axis (0 x, 1 y, 2 z) of each grid axis, fastest first.
-    axes: [usize; 3],
 }
 
 impl Grid {
-    /// The grid of cells of edge `h` from `origin` over `extent`, its axes ordered by cell count
-    /// (ties in world order, x before y before z).
-    fn new(origin: DVec3, h: f64, extent: DVec3) -> Self {
-        let n = (extent / h).floor() + DVec3::ONE;
-        let world = [n.x as usize, n.y as usize, n.z as usize];
-        let mut axes = [0, 1, 2];
-        axes.sort_by_key(|&a| world[a]);
-        Grid {
-            origin,
-            inv_h: 1.0 / h,
-            dims: axes.map(|a| world[a]),
-            axes,
-        }
-    }
-
-    /// The cell of world point `x`, in grid axes.
     #[inline(always)]
     fn coords(&self, x: DVec3) -> [usize; 3] {
-        let r = ((x - self.origin) * self.inv_h).to_array();
-        [0, 1, 2].map(|k| (r[self.axes[k]] as usize).min(self.dims[k] - 1))
+        let r = (x - self.origin) * self.inv_h;
+        [
+            (r.x as usize).min(self.dims[0] - 1),
+            (r.y as usize).min(self.dims[1] - 1),
+            (r.z as usize).min(self.dims[2] - 1),
+        ]
     }
     #[inline(always)]
     fn linear(&self, c: [usize; 3]) -> usize {
@@ -279,8 +263,7 @@ impl Grid {
     }
 }
 
-/// The 13 forward neighbour offsets of the half stencil, in grid axes (cells after the own cell in
-/// linear order).
+/// The 13 forward neighbour offsets of the half stencil (cells after the own cell in linear order).
 const HALF_STENCIL: [[i64; 3]; 13] = [
     [1, 0, 0],
     [-1, 1, 0],
@@ -427,7 +410,12 @@ impl Neighbours {
             h *= 1.25;
         }
         self.cell_size = h;
-        let grid = Grid::new(lo, h, ext);
+        let dims_f = (ext / h).floor() + DVec3::ONE;
+        let grid = Grid {
+            origin: lo,
+            inv_h: 1.0 / h,
+            dims: [dims_f.x as usize, dims_f.y as usize, dims_f.z as usize],
+        };
 
         // Counting sort by cell (stable), then reorder every particle array.
         let nc = grid.cells();
@@ -506,26 +494,8 @@ impl Neighbours {
             + held(&self.cell_of)
             + held(&self.cell_start)
             + held(&self.counts)
+            + self.found.iter().map(held).sum::<usize>()
+            + held(&self.found)
             + self.scratch.bytes()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_axis_with_the_most_cells_varies_slowest() {
-        // a bin 2.0 m long, 0.6 m wide and 0.15 m deep, cells of 7 mm: z fastest, then y, then x
-        let g = Grid::new(DVec3::ZERO, 7e-3, DVec3::new(2.0, 0.6, 0.15));
-        assert_eq!(g.axes, [2, 1, 0]);
-        assert_eq!(g.dims, [22, 86, 286]);
-        // the world point's cell in grid axes, and the linear index with z fastest
-        let c = g.coords(DVec3::new(10.5e-3, 3.5e-3, 17.5e-3));
-        assert_eq!(c, [2, 0, 1]);
-        assert_eq!(g.linear(c), 22 * 86 + 2);
-        // equal counts keep the world order
-        let cube = Grid::new(DVec3::ZERO, 1.0, DVec3::splat(3.5));
-        assert_eq!(cube.axes, [0, 1, 2]);
     }
 }

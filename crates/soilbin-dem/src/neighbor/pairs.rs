@@ -6,55 +6,87 @@ use crate::particles::Particles;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// The half-stencil search of one rebuild: the cell-sorted particles and their grid.
+struct Stencil<'a> {
+    p: &'a Particles,
+    grid: Grid,
+    cell_start: &'a [u32],
+    cell_of: &'a [u32],
+    /// Skin plus the JKR reach (m).
+    skin_gap: f64,
+}
+
+impl Stencil<'_> {
+    /// Calls `f(j)` for every candidate j > i within reach of particle i: the rest of i's own cell,
+    /// then the 13 forward cells of the half stencil.
+    #[inline]
+    fn visit(&self, i: usize, mut f: impl FnMut(u32)) {
+        let (p, grid) = (self.p, &self.grid);
+        let xi = p.position[i];
+        let ri = p.radius[i];
+        let c = self.cell_of[i] as usize;
+        let cx = c % grid.dims[0];
+        let cy = (c / grid.dims[0]) % grid.dims[1];
+        let cz = c / (grid.dims[0] * grid.dims[1]);
+        let mut scan = |lo: usize, hi: usize| {
+            for j in lo..hi {
+                let reach = ri + p.radius[j] + self.skin_gap;
+                if (p.position[j] - xi).length_squared() < reach * reach {
+                    f(j as u32);
+                }
+            }
+        };
+        scan(i + 1, self.cell_start[c + 1] as usize);
+        for o in HALF_STENCIL {
+            let (x, y, z) = (cx as i64 + o[0], cy as i64 + o[1], cz as i64 + o[2]);
+            if x < 0
+                || y < 0
+                || z < 0
+                || x >= grid.dims[0] as i64
+                || y >= grid.dims[1] as i64
+                || z >= grid.dims[2] as i64
+            {
+                continue;
+            }
+            let cc = grid.linear([x as usize, y as usize, z as usize]);
+            scan(
+                self.cell_start[cc] as usize,
+                self.cell_start[cc + 1] as usize,
+            );
+        }
+    }
+}
+
 impl Neighbours {
     pub(super) fn build_pairs(&mut self, p: &Particles, grid: Grid) {
         let n = p.len();
-        let skin_gap = self.gap_pair + self.skin;
-        let cell_start = &self.cell_start;
-        let cell_of = &self.cell_of;
-        // visit(i, f): calls f(j) for every candidate j > i
-        let visit = |i: usize, f: &mut dyn FnMut(u32)| {
-            let xi = p.position[i];
-            let ri = p.radius[i];
-            let c = cell_of[i] as usize;
-            let cx = c % grid.dims[0];
-            let cy = (c / grid.dims[0]) % grid.dims[1];
-            let cz = c / (grid.dims[0] * grid.dims[1]);
-            let mut scan = |lo: usize, hi: usize| {
-                for j in lo..hi {
-                    let reach = ri + p.radius[j] + skin_gap;
-                    if (p.position[j] - xi).length_squared() < reach * reach {
-                        f(j as u32);
-                    }
-                }
-            };
-            scan(i + 1, cell_start[c + 1] as usize);
-            for o in HALF_STENCIL {
-                let (x, y, z) = (cx as i64 + o[0], cy as i64 + o[1], cz as i64 + o[2]);
-                if x < 0
-                    || y < 0
-                    || z < 0
-                    || x >= grid.dims[0] as i64
-                    || y >= grid.dims[1] as i64
-                    || z >= grid.dims[2] as i64
-                {
-                    continue;
-                }
-                let cc = grid.linear([x as usize, y as usize, z as usize]);
-                scan(cell_start[cc] as usize, cell_start[cc + 1] as usize);
-            }
+        let stencil = Stencil {
+            p,
+            grid,
+            cell_start: &self.cell_start,
+            cell_of: &self.cell_of,
+            skin_gap: self.gap_pair + self.skin,
         };
-        // Pass 1: count per row.
+        // Pass 1: the candidates of each chunk of rows, searched once, and each row's count.
+        let chunks = n.div_ceil(ROW_CHUNK);
+        let mut found = std::mem::take(&mut self.found);
+        found.resize_with(chunks, Vec::new);
         let pl = &mut self.pairs;
         refill(&mut pl.row_start, n + 1, 0);
         pl.row_start[1..]
             .par_chunks_mut(ROW_CHUNK)
+            .zip(found[..chunks].par_iter_mut())
             .enumerate()
-            .for_each(|(ch, rows)| {
+            .for_each(|(ch, (rows, list))| {
+                list.clear();
                 for (k, slot) in rows.iter_mut().enumerate() {
-                    let mut count = 0u32;
-                    visit(ch * ROW_CHUNK + k, &mut |_| count += 1);
-                    *slot = count;
+                    // grown by 1/32 as the lists are (`refill`), not doubled by `push`
+                    if list.capacity() - list.len() < 64 {
+                        list.reserve_exact(list.len() / 32 + 64);
+                    }
+                    let before = list.len();
+                    stencil.visit(ch * ROW_CHUNK + k, |j| list.push(j));
+                    *slot = (list.len() - before) as u32;
                 }
             });
         for i in 0..n {
@@ -69,15 +101,15 @@ impl Neighbours {
             DVec3::ZERO,
         );
         refill(&mut pl.out, total, PairOutput::default());
-        // Pass 2: fill, chunk by chunk of rows, carrying the history from the old list.
+        // Pass 2: each chunk's candidates copied into the list, the history carried from the old one.
         let old = &self.old_pairs;
         let perm = &self.perm;
         let row_start = &pl.row_start;
-        let mut tasks = Vec::with_capacity(n / ROW_CHUNK + 1);
+        let mut tasks = Vec::with_capacity(chunks);
         {
             let (mut s, mut h, mut r) =
                 (&mut pl.second[..], &mut pl.history[..], &mut pl.rolling[..]);
-            for ch in 0..n.div_ceil(ROW_CHUNK) {
+            for ch in 0..chunks {
                 let r0 = ch * ROW_CHUNK;
                 let r1 = ((ch + 1) * ROW_CHUNK).min(n);
                 let len = (row_start[r1] - row_start[r0]) as usize;
@@ -92,23 +124,27 @@ impl Neighbours {
             }
         }
         let has_old = !old.row_start.is_empty();
-        tasks.into_par_iter().for_each(|(r0, r1, s, h, roll)| {
-            let mut k = 0usize;
-            for i in r0..r1 {
-                visit(i, &mut |j| {
-                    s[k] = j;
-                    if has_old {
-                        if let Some((hist, spring)) = carried(old, perm[i], perm[j as usize]) {
+        tasks
+            .into_par_iter()
+            .zip(found[..chunks].par_iter())
+            .for_each(|((r0, r1, s, h, roll), list)| {
+                s.copy_from_slice(list);
+                if !has_old {
+                    return;
+                }
+                let base = row_start[r0] as usize;
+                for i in r0..r1 {
+                    for k in row_start[i] as usize - base..row_start[i + 1] as usize - base {
+                        if let Some((hist, spring)) = carried(old, perm[i], perm[s[k] as usize]) {
                             h[k] = hist;
                             if let Some(r) = roll.get_mut(k) {
                                 *r = spring;
                             }
                         }
                     }
-                    k += 1;
-                });
-            }
-        });
+                }
+            });
+        self.found = found;
         self.index_by_second(n, total);
     }
 
