@@ -286,3 +286,32 @@ pub fn process_cpu_seconds() -> f64 {
         _ => f64::NAN,
     }
 }
+
+/// What [`timed_run`] measured.
+pub struct Timed {
+    /// Wall-clock seconds.
+    pub wall: f64,
+    /// This process's CPU seconds.
+    pub cpu: f64,
+    /// Percentage of the machine's CPU time stolen meanwhile.
+    pub steal: f64,
+    /// Neighbour rebuilds during the run.
+    pub rebuilds: u64,
+}
+
+/// Runs `steps` steps of `sim` with its stage timers reset first, timing wall clock, CPU and steal.
+pub fn timed_run(sim: &mut Simulation, steps: u64) -> Timed {
+    sim.reset_stage_times();
+    let r0 = sim.neighbours().rebuilds;
+    let c0 = cpu_ticks();
+    let cpu0 = process_cpu_seconds();
+    let t = std::time::Instant::now();
+    sim.run(steps).expect("timed run");
+    let wall = t.elapsed().as_secs_f64();
+    Timed {
+        wall,
+        cpu: process_cpu_seconds() - cpu0,
+        steal: steal_percent(c0, cpu_ticks()),
+        rebuilds: sim.neighbours().rebuilds - r0,
+    }
+}

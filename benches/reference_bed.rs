@@ -146,17 +146,8 @@ fn main() {
                             ..Default::default()
                         })
                         .expect("law");
-                        sim.reset_stage_times();
-                        let r0 = sim.neighbours().rebuilds;
-                        let c0 = bed::cpu_ticks();
-                        let cpu0 = bed::process_cpu_seconds();
-                        let t = Instant::now();
-                        sim.run(steps).expect("bench run");
-                        let wall = t.elapsed().as_secs_f64();
-                        let steal = bed::steal_percent(c0, bed::cpu_ticks());
-                        let cpu = bed::process_cpu_seconds() - cpu0;
-                        let rebuilds = sim.neighbours().rebuilds - r0;
-                        (wall, steal, cpu, sim, rebuilds)
+                        let t = bed::timed_run(&mut sim, steps);
+                        (t.wall, t.steal, t.cpu, sim, t.rebuilds)
                     });
                     if best.as_ref().is_none_or(|b| wall < b.0) {
                         best = Some((wall, steal, cpu, sim, rebuilds));

@@ -120,16 +120,12 @@ fn main() {
         let row = pool.install(|| {
             let mut sim = bed::build(specs, bx, by, bed::GAMMA, rolling).expect("tiled bed");
             sim.run(warm).expect("warm-up");
-            sim.reset_stage_times();
-            let r0 = sim.neighbours().rebuilds;
-            let c0 = bed::cpu_ticks();
-            let cpu0 = bed::process_cpu_seconds();
-            let t = Instant::now();
-            sim.run(steps).expect("timed run");
-            let wall = t.elapsed().as_secs_f64();
-            let cpu = bed::process_cpu_seconds() - cpu0;
-            let steal = bed::steal_percent(c0, bed::cpu_ticks());
-            let rebuilds = sim.neighbours().rebuilds - r0;
+            let bed::Timed {
+                wall,
+                cpu,
+                steal,
+                rebuilds,
+            } = bed::timed_run(&mut sim, steps);
             let cpp = 2.0 * sim.contact_count() as f64 / n as f64;
             let (_, phi) = bed::bed_stats(&sim, bx, by);
             (
