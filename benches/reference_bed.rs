@@ -71,25 +71,13 @@ fn main() {
             bed::build(particles, lx, ly, 0.0, RollingModel::RelativeSpin).expect("bed");
         // `--settled FILE`: reuse a settled bed written by an earlier run (same code or not: for
         // A/B timing of two builds on the very same state), else settle and write it there
-        // (FILE.NAME.v5 in the state's layout of checkpoint layout 5; FILE.NAME, written by builds
-        // before it, is read in the older layout)
-        let cache = arg("--settled").map(|f| std::path::PathBuf::from(format!("{f}.{name}.v5")));
-        let legacy = arg("--settled").map(|f| std::path::PathBuf::from(format!("{f}.{name}")));
-        let cached = cache.as_ref().and_then(|f| std::fs::read(f).ok());
         let t0 = Instant::now();
-        if let Some(bytes) = cached {
-            let state: SimState = bincode::deserialize(&bytes).expect("settled bed cache");
-            settled.restore(state).expect("restore settled bed");
-        } else if let Some(bytes) = legacy.as_ref().and_then(|f| std::fs::read(f).ok()) {
-            let state: LegacySimState = bincode::deserialize(&bytes).expect("settled bed cache");
-            settled.restore(state.into()).expect("restore settled bed");
-        } else {
-            settled.run(settle_steps).expect("settle");
-            if let Some(f) = &cache {
-                std::fs::write(f, bincode::serialize(&settled.state()).expect("encode"))
-                    .expect("write settled bed cache");
-            }
-        }
+        bed::settle_cached(
+            &mut settled,
+            arg("--settled").as_deref(),
+            name,
+            settle_steps,
+        );
         let ts = t0.elapsed().as_secs_f64();
         let d = settled.diagnostics();
         let (surface, phi) = bed::bed_stats(&settled, lx, ly);

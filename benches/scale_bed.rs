@@ -68,21 +68,9 @@ fn main() {
         None => bed::own_lattice(lx, ly, soil, 12345),
     };
     let mut settled = bed::build(lattice, lx, ly, 0.0, RollingModel::RelativeSpin).expect("bed");
-    let cache = arg("--settled").map(|f| std::path::PathBuf::from(format!("{f}.45k.v5")));
-    match cache.as_ref().and_then(|f| std::fs::read(f).ok()) {
-        Some(bytes) => {
-            let state: SimState = bincode::deserialize(&bytes).expect("settled bed cache");
-            settled.restore(state).expect("restore settled bed");
-        }
-        None => {
-            let t = Instant::now();
-            settled.run(20_000).expect("settle");
-            println!("settled the 45k bed in {:.1} s", t.elapsed().as_secs_f64());
-            if let Some(f) = &cache {
-                std::fs::write(f, bincode::serialize(&settled.state()).expect("encode"))
-                    .expect("write settled bed cache");
-            }
-        }
+    let t = Instant::now();
+    if !bed::settle_cached(&mut settled, arg("--settled").as_deref(), "45k", 20_000) {
+        println!("settled the 45k bed in {:.1} s", t.elapsed().as_secs_f64());
     }
     let p = settled.particles();
     let one: Vec<ParticleSpec> = (0..p.len())

@@ -1,16 +1,19 @@
 //! Checkpoints written by earlier builds still restart, to the bit. `tests/data/layout4/` holds two
 //! logs that soilbin wrote at commit 4f06100 (checkpoint layout 4: the EPSD spring inside every
-//! pair's history, a column of first particles): a cohesive EPSD pour run to 0.03 s (`half.mcap`)
-//! and the same run on to 0.06 s (`full.mcap`). Today's build restarts `half.mcap` and must end in
-//! the state `full.mcap` ends in: the springs, histories and every particle carried over.
+//! pair's history, a column of first particles), `tests/data/layout6/` two that it wrote at commit
+//! d254861 (layout 6: before the grid's axis order was saved): each a cohesive EPSD pour run to
+//! 0.03 s (`half.mcap`) and the same run on to 0.06 s (`full.mcap`). Today's build restarts
+//! `half.mcap` and must end in the state `full.mcap` ends in: the springs, histories and every
+//! particle carried over, the grid's axes in the world order those runs began with.
 
 use soilbin_campaign::checkpoints::decode_run_state;
 use soilbin_campaign::scene_run::{open_scene, RunOptions, SceneRun};
+use soilbin_dem::neighbor::GridOrder;
 use soilbin_log::checkpoint::{self, Names};
 use std::path::{Path, PathBuf};
 
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/layout4")
+fn fixtures(layout: u32) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/layout{layout}"))
 }
 
 /// The last `/checkpoint` payload of a log.
@@ -19,22 +22,24 @@ fn last_checkpoint(log: &Path) -> Vec<u8> {
     read.messages.last().expect("a checkpoint").data.clone()
 }
 
-#[test]
-fn a_layout_4_epsd_checkpoint_continues_bit_for_bit() {
-    let half = last_checkpoint(&fixtures().join("half.mcap"));
-    let full = last_checkpoint(&fixtures().join("full.mcap"));
-    assert_eq!(checkpoint::version_of(&half).unwrap(), 4);
+/// Restarts the `half.mcap` of layout `layout` with today's build and checks that it ends where the
+/// old build's `full.mcap` ended.
+fn continues_bit_for_bit(layout: u32) {
+    let half = last_checkpoint(&fixtures(layout).join("half.mcap"));
+    let full = last_checkpoint(&fixtures(layout).join("full.mcap"));
+    assert_eq!(checkpoint::version_of(&half).unwrap(), layout);
     let at_half = decode_run_state(&half, None).unwrap().sim;
+    assert_eq!(at_half.neighbours.grid_order, GridOrder::WorldAxes);
     let pl = &at_half.neighbours.pairs;
     assert_eq!(pl.rolling.len(), pl.len(), "the old springs are read");
     let springs = pl.rolling.iter().filter(|m| m.length() > 0.0).count();
     assert!(springs >= 5, "springs in flight at 0.03 s: {springs}");
 
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("layout4");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("layout{layout}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     for f in ["continue.ron", "half.mcap"] {
-        std::fs::copy(fixtures().join(f), dir.join(f)).unwrap();
+        std::fs::copy(fixtures(layout).join(f), dir.join(f)).unwrap();
     }
     let setup = open_scene(&dir.join("continue.ron")).unwrap();
     assert_eq!(setup.built.sim.time(), at_half.time);
@@ -47,14 +52,43 @@ fn a_layout_4_epsd_checkpoint_continues_bit_for_bit() {
         .unwrap()
         .run(&mut |_| {})
         .unwrap();
-    let ended = decode_run_state(&last_checkpoint(&out), None).unwrap().sim;
+    let saved = last_checkpoint(&out);
+    assert_eq!(checkpoint::version_of(&saved).unwrap(), checkpoint::VERSION);
+    let ended = decode_run_state(&saved, None).unwrap().sim;
+    assert_eq!(
+        ended.neighbours.grid_order,
+        GridOrder::WorldAxes,
+        "the restart keeps its run's order, and saves it"
+    );
     let expected = decode_run_state(&full, None).unwrap().sim;
     assert_eq!(ended.time, expected.time);
     assert!(ended.steps > at_half.steps);
     let bytes = |s| checkpoint::encode(&Names::default(), s).unwrap();
     assert!(
         bytes(&ended) == bytes(&expected),
-        "the restart from layout 4 must end where the layout-4 run ended"
+        "the restart from layout {layout} must end where the layout-{layout} run ended"
+    );
+}
+
+#[test]
+fn a_layout_4_epsd_checkpoint_continues_bit_for_bit() {
+    continues_bit_for_bit(4);
+}
+
+#[test]
+fn a_layout_6_epsd_checkpoint_continues_bit_for_bit() {
+    continues_bit_for_bit(6);
+}
+
+/// A new run orders the grid by cell count, and in this 24 mm box of a settled pour (fewer cells
+/// up than across) that is not the world order: without the saved order the restarts above would
+/// run in the other one, and miss.
+#[test]
+fn a_new_run_orders_its_grid_by_cell_count() {
+    let setup = open_scene(&fixtures(6).join("pour.ron")).unwrap();
+    assert_eq!(
+        setup.built.sim.state().neighbours.grid_order,
+        GridOrder::ByCellCount
     );
 }
 

@@ -3,8 +3,8 @@
 
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
-use soilbin_cosim::{DriveState, RunState};
-use soilbin_dem::LegacySimState;
+use soilbin_cosim::{DriveState, RestState, RunState};
+use soilbin_dem::{LegacySimState, SimStateV6};
 use soilbin_log::checkpoint::{self, Names};
 use soilbin_log::CheckpointError;
 
@@ -18,14 +18,23 @@ struct LegacyRunState {
 /// A [`RunState`] of checkpoint layout 5 (before the rest rule's state).
 #[derive(Debug, Deserialize)]
 struct RunStateV5 {
-    sim: soilbin_dem::SimState,
+    sim: SimStateV6,
     drive: Option<DriveState>,
 }
 
-/// Decodes a `/checkpoint` payload of any layout this build reads — 6 (today's), 5 (before the rest
-/// rule's state), 4 (the engine's lists before the EPSD spring left the pair history) and 3 (without
-/// the drive's state) — and,
-/// with `names`, checks it against the scene's.
+/// A [`RunState`] of checkpoint layout 6 (before the grid's axis order).
+#[derive(Debug, Deserialize)]
+struct RunStateV6 {
+    sim: SimStateV6,
+    drive: Option<DriveState>,
+    rest: Option<RestState>,
+}
+
+/// Decodes a `/checkpoint` payload of any layout this build reads — 7 (today's), 6 (before the
+/// grid's axis order), 5 (before the rest rule's state), 4 (the engine's lists before the EPSD
+/// spring left the pair history) and 3 (without the drive's state) — and, with `names`, checks it
+/// against the scene's. Every older layout continues with the grid's axes in world order, as its
+/// run began.
 pub fn decode_run_state(bytes: &[u8], names: Option<&Names>) -> Result<RunState, CheckpointError> {
     fn any<T: DeserializeOwned>(
         bytes: &[u8],
@@ -49,9 +58,14 @@ pub fn decode_run_state(bytes: &[u8], names: Option<&Names>) -> Result<RunState,
             rest: None,
         }),
         5 => any::<RunStateV5>(bytes, names, 5).map(|s| RunState {
-            sim: s.sim,
+            sim: s.sim.into(),
             drive: s.drive,
             rest: None,
+        }),
+        6 => any::<RunStateV6>(bytes, names, 6).map(|s| RunState {
+            sim: s.sim.into(),
+            drive: s.drive,
+            rest: s.rest,
         }),
         v => any::<RunState>(bytes, names, v),
     }

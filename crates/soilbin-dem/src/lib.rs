@@ -61,8 +61,8 @@ pub use factory::{
 pub use material::{Interaction, Material, MaterialId, MaterialSet};
 pub use particles::{ParticleSpec, Particles};
 pub use sim::{
-    BuildPlan, Diagnostics, LegacySimState, Model, SimState, Simulation, SimulationBuilder,
-    StageTimes, WallState, PLANNED_BYTES_PER_PARTICLE,
+    BuildPlan, Diagnostics, LegacySimState, Model, SimState, SimStateV6, Simulation,
+    SimulationBuilder, StageTimes, WallState, PLANNED_BYTES_PER_PARTICLE,
 };
 pub use timestep::{TimeStep, TimeStepInfo};
 pub use wall::{

@@ -1,7 +1,9 @@
-//! The lists as checkpoint layouts 3 and 4 saved them: a column of first particles, and the EPSD
-//! rolling spring inside every pair's history. Read, then converted to today's lists.
+//! The lists as earlier checkpoint layouts saved them, read, then converted to today's lists:
+//! layouts 3 and 4 with a column of first particles and the EPSD rolling spring inside every pair's
+//! history, layouts 5 and 6 without the grid's axis order. Every one restores the order its run
+//! started with, x fastest ([`GridOrder::WorldAxes`]), so that the restart continues to the bit.
 
-use super::{Neighbours, PairHistory, PairList, PairOutput, WallContactList};
+use super::{GridOrder, Neighbours, PairHistory, PairList, PairOutput, WallContactList};
 use crate::contact::ContactHistory;
 use glam::DVec3;
 use serde::Deserialize;
@@ -54,6 +56,37 @@ impl From<LegacyNeighbours> for Neighbours {
             x_ref: o.x_ref,
             rebuilds: o.rebuilds,
             cell_size: o.cell_size,
+            grid_order: GridOrder::WorldAxes,
+            ..Neighbours::default()
+        }
+    }
+}
+
+/// The neighbour lists of layouts 5 and 6 (today's, before the grid's axis order was saved).
+#[derive(Debug, Clone, Deserialize)]
+pub struct NeighboursV6 {
+    skin: f64,
+    gap_pair: f64,
+    gap_wall: f64,
+    pairs: PairList,
+    walls: WallContactList,
+    x_ref: Vec<DVec3>,
+    rebuilds: u64,
+    cell_size: f64,
+}
+
+impl From<NeighboursV6> for Neighbours {
+    fn from(o: NeighboursV6) -> Self {
+        Neighbours {
+            skin: o.skin,
+            gap_pair: o.gap_pair,
+            gap_wall: o.gap_wall,
+            pairs: o.pairs,
+            walls: o.walls,
+            x_ref: o.x_ref,
+            rebuilds: o.rebuilds,
+            cell_size: o.cell_size,
+            grid_order: GridOrder::WorldAxes,
             ..Neighbours::default()
         }
     }

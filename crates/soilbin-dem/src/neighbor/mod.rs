@@ -18,7 +18,11 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-pub(crate) mod legacy;
+use grid::Grid;
+pub use grid::GridOrder;
+
+mod grid;
+pub mod legacy;
 mod pairs;
 mod walls;
 
@@ -213,6 +217,8 @@ pub struct Neighbours {
     wall_bounds: Vec<Option<(glam::DVec3, glam::DVec3)>>,
     /// Cell edge of the last rebuild (m).
     pub cell_size: f64,
+    /// The grid's axis order, kept for the whole run (saved from checkpoint layout 7 on).
+    pub grid_order: GridOrder,
     /// Whether the pair list holds EPSD rolling springs (set from the model, never saved).
     #[serde(skip)]
     rolling_springs: bool,
@@ -236,49 +242,6 @@ pub struct Neighbours {
     #[serde(skip)]
     found: Vec<Vec<u32>>,
 }
-
-#[derive(Clone, Copy)]
-struct Grid {
-    origin: DVec3,
-    inv_h: f64,
-    dims: [usize; 3],
-}
-
-impl Grid {
-    #[inline(always)]
-    fn coords(&self, x: DVec3) -> [usize; 3] {
-        let r = (x - self.origin) * self.inv_h;
-        [
-            (r.x as usize).min(self.dims[0] - 1),
-            (r.y as usize).min(self.dims[1] - 1),
-            (r.z as usize).min(self.dims[2] - 1),
-        ]
-    }
-    #[inline(always)]
-    fn linear(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
-    }
-    fn cells(&self) -> usize {
-        self.dims[0] * self.dims[1] * self.dims[2]
-    }
-}
-
-/// The 13 forward neighbour offsets of the half stencil (cells after the own cell in linear order).
-const HALF_STENCIL: [[i64; 3]; 13] = [
-    [1, 0, 0],
-    [-1, 1, 0],
-    [0, 1, 0],
-    [1, 1, 0],
-    [-1, -1, 1],
-    [0, -1, 1],
-    [1, -1, 1],
-    [-1, 0, 1],
-    [0, 0, 1],
-    [1, 0, 1],
-    [-1, 1, 1],
-    [0, 1, 1],
-    [1, 1, 1],
-];
 
 impl Neighbours {
     /// Empty structures with this skin and these JKR reaches.
@@ -410,12 +373,7 @@ impl Neighbours {
             h *= 1.25;
         }
         self.cell_size = h;
-        let dims_f = (ext / h).floor() + DVec3::ONE;
-        let grid = Grid {
-            origin: lo,
-            inv_h: 1.0 / h,
-            dims: [dims_f.x as usize, dims_f.y as usize, dims_f.z as usize],
-        };
+        let grid = Grid::new(lo, h, ext, self.grid_order);
 
         // Counting sort by cell (stable), then reorder every particle array.
         let nc = grid.cells();

@@ -1,7 +1,8 @@
 //! The particle–particle list: candidates from the half stencil, the second-particle index, and the
 //! history carried from the old list.
 
-use super::{refill, Grid, Neighbours, PairHistory, PairList, PairOutput, HALF_STENCIL, ROW_CHUNK};
+use super::grid::{Grid, HALF_STENCIL};
+use super::{refill, Neighbours, PairHistory, PairList, PairOutput, ROW_CHUNK};
 use crate::particles::Particles;
 use glam::DVec3;
 use rayon::prelude::*;

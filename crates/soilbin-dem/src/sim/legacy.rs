@@ -1,22 +1,25 @@
-//! The engine's state as checkpoint layouts 3 and 4 saved it (the pair history then held the EPSD
-//! rolling spring of every pair, and the pair list a column of first particles): read, then
-//! converted, so a checkpoint written before the change still restarts.
+//! The engine's state as earlier checkpoint layouts saved it, read, then converted, so a checkpoint
+//! written before a change still restarts: layouts 3 and 4 (the pair history then held the EPSD
+//! rolling spring of every pair, and the pair list a column of first particles) and layouts 5 and 6
+//! (without the grid's axis order).
 
 use super::state::{SimState, WallState};
 use crate::factory::FactoryState;
-use crate::neighbor::legacy::LegacyNeighbours;
+use crate::neighbor::legacy::{LegacyNeighbours, NeighboursV6};
+use crate::neighbor::Neighbours;
 use crate::particles::Particles;
 use crate::wall::{Pose, Wrench};
 use glam::DVec3;
 use serde::Deserialize;
 
-/// [`SimState`] of layouts 3 and 4: the same fields in the same order, the older lists.
+/// [`SimState`] of an earlier layout: the same fields in the same order, the lists `N` of that
+/// layout (by default those of layouts 3 and 4).
 #[derive(Debug, Clone, Deserialize)]
-pub struct LegacySimState {
+pub struct LegacySimState<N = LegacyNeighbours> {
     time: f64,
     steps: u64,
     particles: Particles,
-    neighbours: LegacyNeighbours,
+    neighbours: N,
     walls: Vec<WallState>,
     wall_ref: Vec<Pose>,
     factories: Vec<FactoryState>,
@@ -26,8 +29,11 @@ pub struct LegacySimState {
     max_overlap: f64,
 }
 
-impl From<LegacySimState> for SimState {
-    fn from(o: LegacySimState) -> Self {
+/// [`SimState`] of layouts 5 and 6.
+pub type SimStateV6 = LegacySimState<NeighboursV6>;
+
+impl<N: Into<Neighbours>> From<LegacySimState<N>> for SimState {
+    fn from(o: LegacySimState<N>) -> Self {
         SimState {
             time: o.time,
             steps: o.steps,

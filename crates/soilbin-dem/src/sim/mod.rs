@@ -10,7 +10,7 @@ mod state;
 
 pub use builder::{BuildPlan, SimulationBuilder, PLANNED_BYTES_PER_PARTICLE};
 pub use diagnostics::Diagnostics;
-pub use legacy::LegacySimState;
+pub use legacy::{LegacySimState, SimStateV6};
 pub use state::{SimState, WallState};
 
 use crate::contact::ContactLaw;
