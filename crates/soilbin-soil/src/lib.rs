@@ -13,6 +13,7 @@
 //! # Ok::<(), soilbin_soil::tine::TineError>(())
 //! ```
 
+pub mod log_spiral;
 pub mod tine;
 
 pub use tine::{Tine, TineForces};
