@@ -203,7 +203,8 @@ fn forces(t: &Tine, s: &Soil, g: f64, narrow: bool) -> Result<TineForces, TineEr
     let pf = plane.factors;
     let k_plane = [2.0 * pf.n_gamma, pf.n_c, pf.n_ca];
     // the plane where it carries less (or no rotation is admissible)
-    let (k, r) = if !(thrust(k) <= thrust(k_plane)) {
+    let rotation_wins = thrust(k) <= thrust(k_plane);
+    let (k, r) = if !rotation_wins {
         (k_plane, plane.rupture_distance_m / d)
     } else {
         (k, r)
