@@ -191,4 +191,36 @@ fn the_reduced_blade_lies_between_the_plane_and_the_crescent_wedges() {
         "the soil slides up the face: lift {:?}",
         c.lift
     );
+    // the curved failure carries less than the plane, with and without the sides
+    let spiral = soilbin_soil::log_spiral::passive_2d(&tine, &s.soil, 9.81).unwrap();
+    assert!(
+        spiral.draft_n < plane.static_draft_n,
+        "{spiral:?} {plane:?}"
+    );
+    assert!(
+        c.log_spiral.draft_n > spiral.draft_n && c.log_spiral.draft_n < c.model.static_draft_n,
+        "the log-spiral tine {:?} against the plane's {:?}",
+        c.log_spiral,
+        c.model
+    );
+    eprintln!(
+        "reduced blade {:.1} mm deep at {} m/s, soil {:?}: DEM draft {:.2} N lift {:.2} N; plane {:.2} N \
+         (static {:.2}); McKyes–Ali {:.2} N (static {:.2}, lift {:.2}, r {:.0} mm); log spiral centre \
+         {:.2} N, tine {:.2} N (lift {:.2}, r {:.0} mm)",
+        c.depth_m * 1e3,
+        c.speed_m_s,
+        s.soil,
+        c.draft.mean,
+        c.lift.mean,
+        plane.draft_n,
+        plane.static_draft_n,
+        c.model.draft_n,
+        c.model.static_draft_n,
+        c.model.lift_n,
+        c.model.rupture_distance_m * 1e3,
+        spiral.draft_n,
+        c.log_spiral.draft_n,
+        c.log_spiral.lift_n,
+        c.log_spiral.rupture_distance_m * 1e3
+    );
 }

@@ -1,6 +1,7 @@
 //! The blade benchmark set beside the narrow-tine model (docs/validation.md): the soil's strength
 //! from the two shear-box campaigns, the blade campaign's steady forces grouped by case, the model
-//! (`soilbin_soil::tine::mckyes_ali`) fed with that strength and the beds' bulk density, and the
+//! (`soilbin_soil::tine::mckyes_ali`) fed with that strength and the beds' bulk density, the static
+//! narrow tine on a log-spiral failure beside it (`soilbin_soil::log_spiral::narrow_tine`), and the
 //! table and plots that compare them. Reads finished campaign directories; runs nothing.
 
 use crate::calibration::fit::t975;
@@ -10,6 +11,7 @@ use crate::campaign::plan::Manifest;
 use crate::campaign::trial::read_result;
 use crate::error::PlanError;
 use soilbin_log::plot::{plot_series, Series};
+use soilbin_soil::log_spiral::narrow_tine;
 use soilbin_soil::tine::{mckyes_ali, Tine, TineForces};
 use soilbin_soil::Soil;
 use std::collections::BTreeMap;
@@ -93,6 +95,8 @@ pub struct BladeCase {
     pub lift: Mean,
     /// The model at this depth and speed.
     pub model: TineForces,
+    /// The static narrow tine on the log spiral at this depth (no inertial term).
+    pub log_spiral: TineForces,
 }
 
 /// A number of a trial's result.
@@ -163,14 +167,16 @@ pub fn blade_cases(dir: &Path, width_m: f64, soil: &Soil) -> Result<Vec<BladeCas
                 depth_m: depth,
                 rake_deg: 90.0,
             };
-            let model =
-                mckyes_ali(&tine, soil, v, 9.81).map_err(|e| PlanError::Log(e.to_string()))?;
+            let fail = |e: soilbin_soil::tine::TineError| PlanError::Log(e.to_string());
+            let model = mckyes_ali(&tine, soil, v, 9.81).map_err(fail)?;
+            let log_spiral = narrow_tine(&tine, soil, 9.81).map_err(fail)?;
             Ok(BladeCase {
                 depth_m: depth,
                 speed_m_s: v,
                 draft: mean(&drafts),
                 lift: mean(&lifts),
                 model,
+                log_spiral,
             })
         })
         .collect()
@@ -217,9 +223,10 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
          Model: McKyes & Ali (1977) with the inertial term (docs/validation.md), fed the shear boxes' \
          peak envelopes — c = {:.3} kPa (fit {:.3} ± {:.3}), φ = {:.1}° ({:.1} to {:.1}), \
          δ = {:.1}° ({:.1} to {:.1}), c_a = {:.3} kPa (fit {:.3} ± {:.3}) — and the beds' bulk \
-         density {:.0} kg/m³.\n\n\
-         | depth (mm) | speed (m/s) | seeds | DEM draft (N) | model draft (N) | DEM / model | DEM lift (N) | model lift (N) | β (deg) | r (mm) |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         density {:.0} kg/m³. Beside it the static narrow tine on a log-spiral failure (the same \
+         crescents on the spiral's rupture distance, no inertial term).\n\n\
+         | depth (mm) | speed (m/s) | seeds | DEM draft (N) | model draft (N) | DEM / model | DEM lift (N) | model lift (N) | β (deg) | r (mm) | log spiral, static (N) | DEM / log spiral |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         width_m * 1e3,
         soil.cohesion_pa / 1e3,
         s.soil_envelope.cohesion.0 / 1e3,
@@ -245,7 +252,7 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
     for c in cases {
         let _ = writeln!(
             md,
-            "| {:.1} | {:.2} | {} | {} | {:.2} | {:.3} | {} | {:.2} | {:.1} | {:.0} |",
+            "| {:.1} | {:.2} | {} | {} | {:.2} | {:.3} | {} | {:.2} | {:.1} | {:.0} | {:.2} | {:.3} |",
             c.depth_m * 1e3,
             c.speed_m_s,
             c.draft.n,
@@ -255,24 +262,28 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
             pm(&c.lift),
             c.model.lift_n,
             c.model.rupture_angle_deg,
-            c.model.rupture_distance_m * 1e3
+            c.model.rupture_distance_m * 1e3,
+            c.log_spiral.draft_n,
+            c.draft.mean / c.log_spiral.draft_n
         );
     }
     md.push_str(
         "\nSpeed² coefficient k of draft = H₀ + k v² at each depth (least squares over the speeds):\n\n\
-         | depth (mm) | DEM H₀ (N) | DEM k (N s²/m²) | model H₀ (N) | model k (N s²/m²) | DEM k / model k |\n\
-         |---|---|---|---|---|---|\n",
+         | depth (mm) | DEM H₀ (N) | DEM k (N s²/m²) | model H₀ (N) | model k (N s²/m²) | DEM k / model k | log spiral H₀ (N) | DEM H₀ / log spiral |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     for (_, g) in by_depth(cases) {
         if let Some((h0, k)) = speed2_fit(&g) {
             let depth = g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64;
             let _ = writeln!(
                 md,
-                "| {:.1} | {h0:.2} | {k:.3} | {:.2} | {:.3} | {:.3} |",
+                "| {:.1} | {h0:.2} | {k:.3} | {:.2} | {:.3} | {:.3} | {:.2} | {:.3} |",
                 depth * 1e3,
                 g[0].model.static_draft_n,
                 g[0].model.speed2_coefficient,
-                k / g[0].model.speed2_coefficient
+                k / g[0].model.speed2_coefficient,
+                g[0].log_spiral.draft_n,
+                h0 / g[0].log_spiral.draft_n
             );
         }
     }
@@ -318,6 +329,22 @@ pub fn plots(
                 .collect(),
         })
         .collect();
+    let mut series = series;
+    series.push(Series {
+        name: "log spiral, static".into(),
+        points: (1..=20)
+            .map(|k| {
+                let d = d_max * k as f64 / 20.0;
+                let t = Tine {
+                    width_m,
+                    depth_m: d,
+                    rake_deg: 90.0,
+                };
+                let h = narrow_tine(&t, soil, 9.81).map_or(f64::NAN, |f| f.draft_n);
+                (d * 1e3, h)
+            })
+            .collect(),
+    });
     let marks: Vec<(String, f64, f64)> = cases
         .iter()
         .map(|c| (format!("{}", c.speed_m_s), c.depth_m * 1e3, c.draft.mean))
@@ -328,7 +355,7 @@ pub fn plots(
         &marks,
         ("depth (mm)", "steady draft (N)"),
         &depth_plot,
-        "draft against depth: model curves, DEM points labelled with their speed (m/s)",
+        "draft against depth: model curves (the log spiral static), DEM points labelled with their speed (m/s)",
         false,
     )
     .map_err(err)?;
