@@ -146,9 +146,10 @@ fn forces_on_a_vertical_face() {
     assert!(e.to_string().contains("rake_deg is 60"), "{e}");
 }
 
-/// An earlier build's reduced blade case in docs/validation.md (φ 45.4°, δ 26.6°, c = c_a = 0, ρ 1,172 kg/m³, a
-/// 60 mm blade 47.6 mm deep), printed for the page (`cargo test -p soilbin-soil reduced -- --nocapture`)
-/// and ordered: the curve below the plane, the narrow tine above its centre.
+/// An earlier build's reduced blade case in docs/validation.md (φ 45.4°, δ 26.6°, c = c_a = 0,
+/// ρ 1,172 kg/m³, a 60 mm blade 47.6 mm deep), printed for the page
+/// (`cargo test -p soilbin-soil reduced -- --nocapture`) and ordered: the curve below the plane, the
+/// narrow tine above its centre.
 #[test]
 fn the_reduced_blade_case() {
     let soil = Soil {
