@@ -51,7 +51,7 @@ const WEIGHT: [f64; 3] = [1.0, 0.0, 0.0];
 /// below the exact answer, so a lower K here would be an error in the balance); the rotations
 /// approach it as the pole recedes, and the model returns it with its plane's rupture distance.
 #[test]
-fn a_smooth_face_is_rankine() {
+fn a_smooth_face_is_rankine() -> Result<(), TineError> {
     for phi in [20.0, 30.0, 40.0] {
         let kp = rankine(phi);
         let (k, _) = least(f64::to_radians(phi), 0.0, WEIGHT);
@@ -78,7 +78,7 @@ fn a_smooth_face_is_rankine() {
             depth_m: 0.1,
             rake_deg: 90.0,
         };
-        let f = passive_2d(&t, &soil, 9.81).unwrap();
+        let f = passive_2d(&t, &soil, 9.81)?;
         assert!(
             (f.factors.n_gamma / (kp / 2.0) - 1.0).abs() < 1e-9,
             "{phi}: {f:?}"
@@ -90,6 +90,7 @@ fn a_smooth_face_is_rankine() {
             "{phi}: {f:?}"
         );
     }
+    Ok(())
 }
 
 /// A rough face: the curve carries less than the plane, more than Rankine, more with more δ; the
@@ -117,7 +118,7 @@ fn a_rough_face_is_below_the_plane() {
 /// The forces: draft P cos δ per width, the narrow tine wider by its crescents, a tilted face and a
 /// bad input refused by name.
 #[test]
-fn forces_on_a_vertical_face() {
+fn forces_on_a_vertical_face() -> Result<(), TineError> {
     let soil = Soil {
         cohesion_pa: 0.0,
         friction_angle_deg: 30.0,
@@ -130,12 +131,12 @@ fn forces_on_a_vertical_face() {
         depth_m: 0.06,
         rake_deg: 90.0,
     };
-    let f = passive_2d(&t, &soil, 9.81).unwrap();
+    let f = passive_2d(&t, &soil, 9.81)?;
     let k_g = least(30f64.to_radians(), 20f64.to_radians(), WEIGHT).0[0];
     let p = 0.5 * k_g * 1500.0 * 9.81 * 0.06 * 0.06 * 0.06;
     assert!((f.draft_n / (p * 20f64.to_radians().cos()) - 1.0).abs() < 1e-12);
     assert!((f.lift_n / (p * 20f64.to_radians().sin()) - 1.0).abs() < 1e-12);
-    let n = narrow_tine(&t, &soil, 9.81).unwrap();
+    let n = narrow_tine(&t, &soil, 9.81)?;
     let widen = 1.0 + 2.0 / 3.0 * f.rupture_distance_m / t.width_m;
     assert!((n.draft_n / (f.draft_n * widen) - 1.0).abs() < 1e-12);
     let tilted = Tine {
@@ -144,6 +145,7 @@ fn forces_on_a_vertical_face() {
     };
     let e = passive_2d(&tilted, &soil, 9.81).unwrap_err();
     assert!(e.to_string().contains("rake_deg is 60"), "{e}");
+    Ok(())
 }
 
 /// An earlier build's reduced blade case in docs/validation.md (φ 45.4°, δ 26.6°, c = c_a = 0,
@@ -151,7 +153,7 @@ fn forces_on_a_vertical_face() {
 /// (`cargo test -p soilbin-soil reduced -- --nocapture`) and ordered: the curve below the plane, the
 /// narrow tine above its centre.
 #[test]
-fn the_reduced_blade_case() {
+fn the_reduced_blade_case() -> Result<(), TineError> {
     let soil = Soil {
         cohesion_pa: 0.0,
         friction_angle_deg: 45.4,
@@ -164,10 +166,10 @@ fn the_reduced_blade_case() {
         depth_m: 0.0476,
         rake_deg: 90.0,
     };
-    let c = passive_2d(&t, &soil, 9.81).unwrap();
-    let n = narrow_tine(&t, &soil, 9.81).unwrap();
-    let plane = crate::tine::wedge_2d(&t, &soil, 0.0, 9.81).unwrap();
-    let ma = crate::tine::mckyes_ali(&t, &soil, 0.0, 9.81).unwrap();
+    let c = passive_2d(&t, &soil, 9.81)?;
+    let n = narrow_tine(&t, &soil, 9.81)?;
+    let plane = crate::tine::wedge_2d(&t, &soil, 0.0, 9.81)?;
+    let ma = crate::tine::mckyes_ali(&t, &soil, 0.0, 9.81)?;
     println!(
         "log spiral: K_γ {:.3}, r {:.1} mm, centre {:.2} N, narrow {:.2} N (lift {:.2} N); \
          plane: K_γ {:.3}, r {:.1} mm, centre {:.2} N, McKyes–Ali {:.2} N (static)",
@@ -183,6 +185,7 @@ fn the_reduced_blade_case() {
     );
     assert!(c.draft_n < plane.static_draft_n && n.draft_n < ma.static_draft_n);
     assert!(n.draft_n > c.draft_n);
+    Ok(())
 }
 
 /// The block's area and centroid against a count of grid points inside it (the region as the set of
