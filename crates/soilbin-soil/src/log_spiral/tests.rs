@@ -22,6 +22,26 @@ fn plane_k_gamma(phi: f64, delta: f64, beta: f64) -> f64 {
     (beta + phi).sin() / (beta.tan() * (beta + phi + delta).cos())
 }
 
+/// A cohesionless soil of friction φ against a face of friction δ (deg).
+fn sand(phi: f64, delta: f64, rho: f64) -> Soil {
+    Soil {
+        cohesion_pa: 0.0,
+        friction_angle_deg: phi,
+        interface_angle_deg: delta,
+        adhesion_pa: 0.0,
+        bulk_density_kg_m3: rho,
+    }
+}
+
+/// A vertical face `w` wide, `d` deep (m).
+fn face(w: f64, d: f64) -> Tine {
+    Tine {
+        width_m: w,
+        depth_m: d,
+        rake_deg: 90.0,
+    }
+}
+
 fn rankine(phi_deg: f64) -> f64 {
     (45.0 + phi_deg / 2.0).to_radians().tan().powi(2)
 }
@@ -66,18 +86,8 @@ fn a_smooth_face_is_rankine() -> Result<(), TineError> {
             k[1] > nc * (1.0 - 1e-9) && k[1] < nc * 1.02,
             "{phi}: {k:?} vs {nc}"
         );
-        let soil = Soil {
-            cohesion_pa: 0.0,
-            friction_angle_deg: phi,
-            interface_angle_deg: 0.0,
-            adhesion_pa: 0.0,
-            bulk_density_kg_m3: 1500.0,
-        };
-        let t = Tine {
-            width_m: 1.0,
-            depth_m: 0.1,
-            rake_deg: 90.0,
-        };
+        let soil = sand(phi, 0.0, 1500.0);
+        let t = face(1.0, 0.1);
         let f = passive_2d(&t, &soil, 9.81)?;
         assert!(
             (f.factors.n_gamma / (kp / 2.0) - 1.0).abs() < 1e-9,
@@ -119,18 +129,8 @@ fn a_rough_face_is_below_the_plane() {
 /// bad input refused by name.
 #[test]
 fn forces_on_a_vertical_face() -> Result<(), TineError> {
-    let soil = Soil {
-        cohesion_pa: 0.0,
-        friction_angle_deg: 30.0,
-        interface_angle_deg: 20.0,
-        adhesion_pa: 0.0,
-        bulk_density_kg_m3: 1500.0,
-    };
-    let t = Tine {
-        width_m: 0.06,
-        depth_m: 0.06,
-        rake_deg: 90.0,
-    };
+    let soil = sand(30.0, 20.0, 1500.0);
+    let t = face(0.06, 0.06);
     let f = passive_2d(&t, &soil, 9.81)?;
     let k_g = least(30f64.to_radians(), 20f64.to_radians(), WEIGHT).0[0];
     let p = 0.5 * k_g * 1500.0 * 9.81 * 0.06 * 0.06 * 0.06;
@@ -154,18 +154,8 @@ fn forces_on_a_vertical_face() -> Result<(), TineError> {
 /// narrow tine above its centre.
 #[test]
 fn the_reduced_blade_case() -> Result<(), TineError> {
-    let soil = Soil {
-        cohesion_pa: 0.0,
-        friction_angle_deg: 45.4,
-        interface_angle_deg: 26.6,
-        adhesion_pa: 0.0,
-        bulk_density_kg_m3: 1172.0,
-    };
-    let t = Tine {
-        width_m: 0.06,
-        depth_m: 0.0476,
-        rake_deg: 90.0,
-    };
+    let soil = sand(45.4, 26.6, 1172.0);
+    let t = face(0.06, 0.0476);
     let c = passive_2d(&t, &soil, 9.81)?;
     let n = narrow_tine(&t, &soil, 9.81)?;
     let plane = crate::tine::wedge_2d(&t, &soil, 0.0, 9.81)?;
