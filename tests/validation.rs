@@ -203,6 +203,15 @@ fn the_reduced_blade_lies_between_the_plane_and_the_crescent_wedges() {
         c.log_spiral,
         c.model
     );
+    // and the DEM's draft within the issue's ±25 % of the curved-failure tine (its static part:
+    // the soil's acceleration at 0.5 m/s is in the DEM's figure, not in the model's)
+    let ratio = c.draft.mean / c.log_spiral.draft_n;
+    assert!(
+        (0.75..1.25).contains(&ratio),
+        "steady draft {} N is {ratio:.3} of the log-spiral tine's {} N",
+        c.draft.mean,
+        c.log_spiral.draft_n
+    );
     eprintln!(
         "reduced blade {:.1} mm deep at {} m/s, soil {:?}: DEM draft {:.2} N lift {:.2} N; plane {:.2} N \
          (static {:.2}); McKyes–Ali {:.2} N (static {:.2}, lift {:.2}, r {:.0} mm); log spiral centre \
