@@ -46,10 +46,27 @@ __all__ = [
     "bulk_density",
     "series",
     "solid_fraction",
+    "tine_forces",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
 Progress = Union[None, bool, Callable[[dict], object]]
+
+
+def tine_forces(model: str, **inputs: float) -> dict:
+    """The forces on a flat tine or blade by one of the closed-form models the DEM is validated
+    against (docs/validation.md): ``"wedge_2d"``, ``"mckyes_ali"``, ``"log_spiral"`` or
+    ``"log_spiral_tine"``.  Keyword inputs in SI units, angles in degrees: ``width_m``,
+    ``depth_m``, ``friction_angle_deg``, ``interface_angle_deg``, ``bulk_density_kg_m3`` and
+    optionally ``rake_deg`` (90), ``cohesion_pa``, ``adhesion_pa``, ``speed_m_s`` (0) and
+    ``gravity_m_s2`` (9.81).  Returns ``draft_n``, ``lift_n``, ``static_draft_n``,
+    ``speed2_coefficient``, ``rupture_distance_m`` and the N factors; an input out of range raises
+    ``ValueError`` naming it.
+
+    >>> f = soilbin.tine_forces("log_spiral_tine", width_m=0.06, depth_m=0.06,
+    ...     friction_angle_deg=35, interface_angle_deg=20, bulk_density_kg_m3=1400)  # doctest: +SKIP
+    """
+    return _native.tine_forces(model, **inputs)
 
 
 def check(path: PathLike) -> dict:

@@ -1,7 +1,8 @@
 //! `soilbin._native`: the Python face of the soilbin library crates (the pure-Python package
 //! `soilbin` wraps it: `python/soilbin/__init__.py`). Nothing here simulates or reads files itself:
 //! scenes are checked by `soilbin_campaign::check`, run by `soilbin_campaign::scene_run`, trials
-//! measured by `soilbin_campaign::one_trial`, logs read by `soilbin_log`.
+//! measured by `soilbin_campaign::one_trial`, logs read by `soilbin_log`, the tine models computed by
+//! `soilbin_soil`.
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -11,6 +12,7 @@ use std::path::PathBuf;
 
 mod log;
 mod runs;
+mod soil;
 
 create_exception!(
     soilbin,
@@ -81,6 +83,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::run, m)?)?;
     m.add_function(wrap_pyfunction!(runs::trial, m)?)?;
     m.add_function(wrap_pyfunction!(log::responses, m)?)?;
+    m.add_function(wrap_pyfunction!(soil::tine_forces, m)?)?;
     m.add_class::<log::Log>()?;
     Ok(())
 }

@@ -272,3 +272,34 @@ def test_ctrl_c_stops_the_run_and_keeps_the_log(tmp_path):
     assert log.damage is None
     # stopped where the signal came, not at the scene's end (1.0 s)
     assert 0.01 < log.checkpoints()[-1]["time_s"] < 0.5
+
+
+def test_tine_models_meet_rankine_and_order_as_the_rust_tests_say():
+    # a smooth vertical face: Rankine's K_p γ d² w / 2 in the plane and on the log spiral
+    inputs = dict(width_m=1.0, depth_m=0.2, friction_angle_deg=30.0, interface_angle_deg=0.0,
+                  bulk_density_kg_m3=1500.0)
+    kp = math.tan(math.radians(60.0)) ** 2
+    rankine = 0.5 * kp * 1500.0 * 9.81 * 0.2**2
+    for model in ("wedge_2d", "log_spiral"):
+        f = soilbin.tine_forces(model, **inputs)
+        assert f["draft_n"] == pytest.approx(rankine, rel=1e-6), (model, f)
+    # a rough face: the curve below the plane, the narrow tine above its centre
+    rough = dict(inputs, interface_angle_deg=20.0, width_m=0.06)
+    plane = soilbin.tine_forces("wedge_2d", **rough)
+    curve = soilbin.tine_forces("log_spiral", **rough)
+    tine = soilbin.tine_forces("log_spiral_tine", **rough)
+    assert curve["draft_n"] < plane["static_draft_n"]
+    assert tine["draft_n"] > curve["draft_n"]
+    # the inertial term of the planar tine is quadratic in speed
+    slow = soilbin.tine_forces("mckyes_ali", **rough, speed_m_s=1.0)
+    fast = soilbin.tine_forces("mckyes_ali", **rough, speed_m_s=2.0)
+    assert fast["draft_n"] - slow["draft_n"] == pytest.approx(3.0 * slow["speed2_coefficient"])
+
+
+def test_tine_models_name_a_bad_input():
+    with pytest.raises(ValueError, match="depth_m is -0.1"):
+        soilbin.tine_forces("wedge_2d", width_m=0.06, depth_m=-0.1, friction_angle_deg=30.0,
+                            interface_angle_deg=20.0, bulk_density_kg_m3=1500.0)
+    with pytest.raises(ValueError, match="expected"):
+        soilbin.tine_forces("plough", width_m=0.06, depth_m=0.1, friction_angle_deg=30.0,
+                            interface_angle_deg=20.0, bulk_density_kg_m3=1500.0)
