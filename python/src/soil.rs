@@ -1,10 +1,11 @@
-//! The closed-form soil mechanics of `soilbin_soil` for Python: the forces on a flat tine or blade
-//! by the models the DEM is validated against (docs/validation.md), as a dict.
+//! The closed-form soil mechanics for Python: the forces on a flat tine or blade by the models the
+//! DEM is validated against (docs/validation.md; `soilbin_campaign::validation::TineModel`), as a
+//! dict.
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use soilbin_soil::{log_spiral, tine, Soil, Tine, TineForces};
+use soilbin_campaign::validation::{Soil, Tine, TineModel};
 
 /// The forces on a flat tine by `model`: `"wedge_2d"` (the plane-strain wedge), `"mckyes_ali"`
 /// (the narrow tine with its crescents and the inertial term), `"log_spiral"` (a vertical face on a
@@ -43,18 +44,13 @@ pub fn tine_forces<'py>(
         adhesion_pa,
         bulk_density_kg_m3,
     };
-    let f: Result<TineForces, tine::TineError> = match model {
-        "wedge_2d" => tine::wedge_2d(&t, &s, speed_m_s, gravity_m_s2),
-        "mckyes_ali" => tine::mckyes_ali(&t, &s, speed_m_s, gravity_m_s2),
-        "log_spiral" => log_spiral::passive_2d(&t, &s, gravity_m_s2),
-        "log_spiral_tine" => log_spiral::narrow_tine(&t, &s, gravity_m_s2),
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "tine model {other:?}: expected \"wedge_2d\", \"mckyes_ali\", \"log_spiral\" or \
-                 \"log_spiral_tine\""
-            )))
-        }
-    };
+    let model: TineModel =
+        model
+            .parse()
+            .map_err(|e: soilbin_campaign::validation::UnknownTineModel| {
+                PyValueError::new_err(e.to_string())
+            })?;
+    let f = model.forces(&t, &s, speed_m_s, gravity_m_s2);
     let f = f.map_err(|e| PyValueError::new_err(e.to_string()))?;
     let d = PyDict::new(py);
     d.set_item("draft_n", f.draft_n)?;

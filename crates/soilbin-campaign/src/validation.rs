@@ -12,11 +12,63 @@ use crate::campaign::trial::read_result;
 use crate::error::PlanError;
 use soilbin_log::plot::{plot_series, Series};
 use soilbin_soil::log_spiral::narrow_tine;
-use soilbin_soil::tine::{mckyes_ali, Tine, TineForces};
-use soilbin_soil::Soil;
+use soilbin_soil::tine::mckyes_ali;
+pub use soilbin_soil::tine::TineError;
+pub use soilbin_soil::{Soil, Tine, TineForces};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+/// The closed-form tine models by name, for the faces over the library (Python): the plane-strain
+/// wedge, McKyes & Ali's narrow tine with its inertial term, and the log spiral (static) on the
+/// blade's width and with the crescents.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TineModel {
+    /// `"wedge_2d"`: `soilbin_soil::tine::wedge_2d`.
+    Wedge2d,
+    /// `"mckyes_ali"`: `soilbin_soil::tine::mckyes_ali`.
+    McKyesAli,
+    /// `"log_spiral"`: `soilbin_soil::log_spiral::passive_2d`.
+    LogSpiral,
+    /// `"log_spiral_tine"`: `soilbin_soil::log_spiral::narrow_tine`.
+    LogSpiralTine,
+}
+
+/// A tine model's name that is none of them.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("tine model {0:?}: expected \"wedge_2d\", \"mckyes_ali\", \"log_spiral\" or \"log_spiral_tine\"")]
+pub struct UnknownTineModel(pub String);
+
+impl std::str::FromStr for TineModel {
+    type Err = UnknownTineModel;
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        Ok(match name {
+            "wedge_2d" => TineModel::Wedge2d,
+            "mckyes_ali" => TineModel::McKyesAli,
+            "log_spiral" => TineModel::LogSpiral,
+            "log_spiral_tine" => TineModel::LogSpiralTine,
+            other => return Err(UnknownTineModel(other.into())),
+        })
+    }
+}
+
+impl TineModel {
+    /// The forces on `t` in soil `s` at `speed_m_s` (the log spiral is static and ignores it).
+    pub fn forces(
+        self,
+        t: &Tine,
+        s: &Soil,
+        speed_m_s: f64,
+        gravity_m_s2: f64,
+    ) -> Result<TineForces, TineError> {
+        match self {
+            TineModel::Wedge2d => soilbin_soil::tine::wedge_2d(t, s, speed_m_s, gravity_m_s2),
+            TineModel::McKyesAli => mckyes_ali(t, s, speed_m_s, gravity_m_s2),
+            TineModel::LogSpiral => soilbin_soil::log_spiral::passive_2d(t, s, gravity_m_s2),
+            TineModel::LogSpiralTine => narrow_tine(t, s, gravity_m_s2),
+        }
+    }
+}
 
 /// The soil's strength as the shear boxes measured it, with the envelopes it came from.
 #[derive(Debug, Clone)]
