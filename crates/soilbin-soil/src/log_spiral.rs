@@ -77,23 +77,20 @@ fn block(d: f64, tan_phi: f64, theta_b: f64, r_b: f64) -> Option<Block> {
         }
     }
     let sweep = hi;
-    // the polygon A, B, the spiral, C, back along the surface to A
-    let mut pts = Vec::with_capacity(SEGMENTS + 2);
-    pts.push((0.0, 0.0));
+    // the polygon A, B, the spiral, C, back along the surface to A: its shoelace sums edge by edge
+    // (A is the origin, so the closing edge C → A and the first A → B add nothing)
+    let (mut a2, mut cx6) = (0.0, 0.0);
+    let mut prev = (0.0, -d);
     for k in 0..=SEGMENTS {
         let (x, y) = point(sweep * k as f64 / SEGMENTS as f64);
         if x < -1e-9 * d {
             return None;
         }
-        pts.push((x, y.min(0.0)));
-    }
-    let (mut a2, mut cx6) = (0.0, 0.0);
-    for k in 0..pts.len() {
-        let (x0, y0) = pts[k];
-        let (x1, y1) = pts[(k + 1) % pts.len()];
-        let cross = x0 * y1 - x1 * y0;
+        let next = (x, y.min(0.0));
+        let cross = prev.0 * next.1 - next.0 * prev.1;
         a2 += cross;
-        cx6 += (x0 + x1) * cross;
+        cx6 += (prev.0 + next.0) * cross;
+        prev = next;
     }
     if a2 <= 0.0 {
         return None;
@@ -108,7 +105,7 @@ fn block(d: f64, tan_phi: f64, theta_b: f64, r_b: f64) -> Option<Block> {
         area: 0.5 * a2,
         x_centroid: cx6 / (3.0 * a2),
         r2_integral,
-        rupture_distance: pts[pts.len() - 1].0,
+        rupture_distance: prev.0,
     })
 }
 
