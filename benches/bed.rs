@@ -316,17 +316,21 @@ pub fn timed_run(sim: &mut Simulation, steps: u64) -> Timed {
     }
 }
 
-/// Restores a settled bed cached by an earlier run at `FILE.NAME.v7` (the engine's state as
-/// checkpoint layout 7 holds it), or at `FILE.NAME.v5` (layouts 5 and 6) or `FILE.NAME` (the older
-/// one), written by builds before it — so that two builds are timed on the very same state. The
-/// older caches continue with the grid's axes in world order, as the builds that wrote them ran;
-/// a new settle runs in today's order. Without a cache, runs `steps` and writes `FILE.NAME.v7`
-/// (with `file`). Returns whether the state came from a cache.
+/// Restores a settled bed cached by an earlier run at `FILE.NAME.v8` (the engine's state as
+/// checkpoint layout 8 holds it), `FILE.NAME.v7` (layout 7), `FILE.NAME.v5` (layouts 5 and 6) or
+/// `FILE.NAME` (the older one), written by builds before it — so that two builds are timed on the
+/// very same state. The older caches continue under the rebuild rule and (before layout 7) with the
+/// grid's axes in the world order the builds that wrote them ran with; a new settle runs with
+/// today's. Without a cache, runs `steps` and writes `FILE.NAME.v8` (with `file`). Returns whether
+/// the state came from a cache.
 pub fn settle_cached(sim: &mut Simulation, file: Option<&str>, name: &str, steps: u64) -> bool {
     let read = |ext: &str| file.and_then(|f| std::fs::read(format!("{f}.{name}{ext}")).ok());
-    if let Some(bytes) = read(".v7") {
+    if let Some(bytes) = read(".v8") {
         let state: SimState = bincode::deserialize(&bytes).expect("settled bed cache");
         sim.restore(state).expect("restore settled bed");
+    } else if let Some(bytes) = read(".v7") {
+        let state: SimStateV7 = bincode::deserialize(&bytes).expect("settled bed cache");
+        sim.restore(state.into()).expect("restore settled bed");
     } else if let Some(bytes) = read(".v5") {
         let state: SimStateV6 = bincode::deserialize(&bytes).expect("settled bed cache");
         sim.restore(state.into()).expect("restore settled bed");
@@ -337,7 +341,7 @@ pub fn settle_cached(sim: &mut Simulation, file: Option<&str>, name: &str, steps
         sim.run(steps).expect("settle");
         if let Some(f) = file {
             let bytes = bincode::serialize(&sim.state()).expect("encode");
-            std::fs::write(format!("{f}.{name}.v7"), bytes).expect("write settled bed cache");
+            std::fs::write(format!("{f}.{name}.v8"), bytes).expect("write settled bed cache");
         }
         return false;
     }

@@ -4,6 +4,7 @@
 mod common;
 use common::*;
 use glam::DVec3;
+use soilbin_dem::neighbor::RebuildTrigger;
 use soilbin_dem::*;
 use std::collections::{HashMap, HashSet};
 
@@ -204,5 +205,107 @@ fn jkr_pair_across_a_gap_is_never_dropped() {
     assert!(
         f_after.x > 0.0 && rel(f_after.x, f_before.x) < 0.05,
         "after the rebuild: {f_after} vs {f_before}"
+    );
+}
+
+/// A sphere shot through a resting bed: under the checked rule (`RebuildTrigger::CheckedMovers`,
+/// every new run) the list is rebuilt only when a pair within reach is missing, so at every step a
+/// brute-force search finds none missing; the wall list, rebuilt from its own references, holds every
+/// sphere within reach of the bin. The same state run under the skin/2 rule (every run before
+/// checkpoint layout 8) rebuilds more often and follows the same trajectory up to rounding.
+#[test]
+fn a_sphere_shot_through_a_bed_leaves_no_pair_unlisted_with_fewer_rebuilds() {
+    let s = setup(soil(), interaction(0.5, 0.5, 0.1, 1.43));
+    let ps = lattice(
+        s.particle,
+        [8, 8, 5],
+        5.0e-3,
+        DVec3::splat(3e-3),
+        (2.25e-3, 2.75e-3),
+        5,
+    );
+    let mut sim = SimulationBuilder::new(s.mats.clone())
+        .gravity(DVec3::new(0.0, 0.0, -9.81))
+        .time_step(TimeStep::Fixed(2.5e-5))
+        .wall(Wall::fixed(
+            "bin",
+            BoxInner::bin(DVec3::ZERO, DVec3::new(0.045, 0.045, 0.2)),
+            s.wall,
+        ))
+        .particles(ps)
+        .build()
+        .unwrap();
+    assert_eq!(sim.neighbours().trigger, RebuildTrigger::CheckedMovers);
+    sim.run(2000).unwrap();
+    // the striker: the sphere nearest the bed's middle, sent across it at 3.1 m/s
+    let p = sim.particles();
+    let centre = DVec3::new(0.0225, 0.0225, 0.012);
+    let striker = (0..p.len())
+        .min_by(|&a, &b| {
+            let d = |i: usize| (p.position[i] - centre).length();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let (striker_id, start) = (p.id[striker], p.position[striker]);
+    sim.particles_mut().velocity[striker] = DVec3::new(3.0, 0.8, 0.0);
+    let mut old_rule = sim.clone();
+    let mut saved = old_rule.state();
+    saved.neighbours.trigger = RebuildTrigger::HalfSkin;
+    saved.neighbours.x_wall_ref.clear();
+    old_rule.restore(saved).unwrap();
+
+    let count = |sim: &Simulation| (sim.neighbours().rebuilds, sim.neighbours().rebuilds_avoided);
+    let (full0, avoided0) = count(&sim);
+    let old0 = old_rule.neighbours().rebuilds;
+    let gap_wall = sim.neighbours().gap_wall;
+    let steps = 400;
+    for _ in 0..steps {
+        sim.step().unwrap();
+        old_rule.step().unwrap();
+        let missing = sim.neighbours().pairs_missing(sim.particles());
+        assert!(
+            missing.is_empty(),
+            "pairs within reach off the list: {missing:?}"
+        );
+        // every sphere within reach of the bin's walls is a candidate of the wall list
+        let (p, wl) = (sim.particles(), &sim.neighbours().walls);
+        let bin = &sim.walls()[0];
+        let mut found = Vec::new();
+        for i in 0..p.len() {
+            found.clear();
+            bin.candidates(p.position[i], p.radius[i] + gap_wall, &mut found);
+            let listed = &wl.feature[wl.start[i] as usize..wl.start[i + 1] as usize];
+            for f in &found {
+                assert!(
+                    listed.contains(f),
+                    "sphere {i} near face {f} off the wall list"
+                );
+            }
+        }
+    }
+    let (full, avoided) = count(&sim);
+    let (full, avoided) = (full - full0, avoided - avoided0);
+    let old = old_rule.neighbours().rebuilds - old0;
+    assert!(
+        avoided >= 20,
+        "steps whose list was checked and kept: {avoided}"
+    );
+    assert!(
+        2 * full <= old,
+        "full rebuilds: {full} under the checked rule, {old} under skin/2"
+    );
+    // the two rules list the same contacts; only the summation order differs
+    let (xa, _, _) = state(&sim, striker_id);
+    let (xb, _, _) = state(&old_rule, striker_id);
+    assert!(
+        (xa - xb).length() < 1e-9,
+        "the striker's path differs by {:e} m",
+        (xa - xb).length()
+    );
+    // it ploughs on, pushing its neighbours, for many skins (2 full rebuilds against 15 when written)
+    assert!(
+        (xa - start).length() > 2e-3,
+        "the striker moved {:?}",
+        xa - start
     );
 }

@@ -4,7 +4,7 @@
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
 use soilbin_cosim::{DriveState, RestState, RunState};
-use soilbin_dem::{LegacySimState, SimStateV6};
+use soilbin_dem::{LegacySimState, SimStateV6, SimStateV7};
 use soilbin_log::checkpoint::{self, Names};
 use soilbin_log::CheckpointError;
 
@@ -30,11 +30,20 @@ struct RunStateV6 {
     rest: Option<RestState>,
 }
 
-/// Decodes a `/checkpoint` payload of any layout this build reads — 7 (today's), 6 (before the
-/// grid's axis order), 5 (before the rest rule's state), 4 (the engine's lists before the EPSD
-/// spring left the pair history) and 3 (without the drive's state) — and, with `names`, checks it
-/// against the scene's. Every older layout continues with the grid's axes in world order, as its
-/// run began.
+/// A [`RunState`] of checkpoint layout 7 (before the rebuild rule).
+#[derive(Debug, Deserialize)]
+struct RunStateV7 {
+    sim: SimStateV7,
+    drive: Option<DriveState>,
+    rest: Option<RestState>,
+}
+
+/// Decodes a `/checkpoint` payload of any layout this build reads — 8 (today's), 7 (before the
+/// rebuild rule), 6 (before the grid's axis order), 5 (before the rest rule's state), 4 (the
+/// engine's lists before the EPSD spring left the pair history) and 3 (without the drive's state)
+/// — and, with `names`, checks it against the scene's. Every older layout continues under the
+/// rebuild rule it ran with (every particle within skin/2), and before layout 7 with the grid's
+/// axes in world order, as its run began.
 pub fn decode_run_state(bytes: &[u8], names: Option<&Names>) -> Result<RunState, CheckpointError> {
     fn any<T: DeserializeOwned>(
         bytes: &[u8],
@@ -63,6 +72,11 @@ pub fn decode_run_state(bytes: &[u8], names: Option<&Names>) -> Result<RunState,
             rest: None,
         }),
         6 => any::<RunStateV6>(bytes, names, 6).map(|s| RunState {
+            sim: s.sim.into(),
+            drive: s.drive,
+            rest: s.rest,
+        }),
+        7 => any::<RunStateV7>(bytes, names, 7).map(|s| RunState {
             sim: s.sim.into(),
             drive: s.drive,
             rest: s.rest,

@@ -61,7 +61,7 @@ pub use factory::{
 pub use material::{Interaction, Material, MaterialId, MaterialSet};
 pub use particles::{ParticleSpec, Particles};
 pub use sim::{
-    BuildPlan, Diagnostics, LegacySimState, Model, SimState, SimStateV6, Simulation,
+    BuildPlan, Diagnostics, LegacySimState, Model, SimState, SimStateV6, SimStateV7, Simulation,
     SimulationBuilder, StageTimes, WallState, PLANNED_BYTES_PER_PARTICLE,
 };
 pub use timestep::{TimeStep, TimeStepInfo};

@@ -21,13 +21,15 @@ use serde::{Deserialize, Serialize};
 
 /// Leading bytes of every checkpoint payload.
 pub const MAGIC: &[u8; 8] = b"SBCKPT\0\0";
-/// Layout version; bumped when the layout changes. Version 7 adds the cell grid's axis order to the
+/// Layout version; bumped when the layout changes. Version 8 adds the rebuild rule and the wall
+/// list's own reference positions to the neighbour lists (a run keeps the rule it began with; older
+/// layouts continue under the skin/2 rule). 7 adds the cell grid's axis order to the
 /// neighbour lists (a run keeps the order it began with; older layouts continue in world order). 6 adds the rest rule's state after the
 /// drive's (an angle-of-repose trial resumed stops where the uninterrupted one stops); 5 keeps EPSD's rolling springs beside
 /// the pair histories rather than in them; 4 carries the run's state (the engine's and the drive's),
 /// 3 the engine's alone. The older ones are read by [`decode_version`] into the caller's older
-/// types (`soilbin_campaign::checkpoints::decode_run_state` reads all five).
-pub const VERSION: u32 = 7;
+/// types (`soilbin_campaign::checkpoints::decode_run_state` reads all six).
+pub const VERSION: u32 = 8;
 /// Message encoding of `/checkpoint` (the payload's own header carries its version).
 pub const ENCODING: &str = "soilbin.checkpoint";
 

@@ -1,9 +1,13 @@
 //! The lists as earlier checkpoint layouts saved them, read, then converted to today's lists:
 //! layouts 3 and 4 with a column of first particles and the EPSD rolling spring inside every pair's
-//! history, layouts 5 and 6 without the grid's axis order. Every one restores the order its run
-//! started with, x fastest ([`GridOrder::WorldAxes`]), so that the restart continues to the bit.
+//! history, layouts 5 and 6 without the grid's axis order, layout 7 without the rebuild rule. Every
+//! one restores the order its run started with (x fastest, [`GridOrder::WorldAxes`], before layout
+//! 7) and the rule it ran under ([`RebuildTrigger::HalfSkin`]), so that the restart continues to
+//! the bit.
 
-use super::{GridOrder, Neighbours, PairHistory, PairList, PairOutput, WallContactList};
+use super::{
+    GridOrder, Neighbours, PairHistory, PairList, PairOutput, RebuildTrigger, WallContactList,
+};
 use crate::contact::ContactHistory;
 use glam::DVec3;
 use serde::Deserialize;
@@ -57,6 +61,7 @@ impl From<LegacyNeighbours> for Neighbours {
             rebuilds: o.rebuilds,
             cell_size: o.cell_size,
             grid_order: GridOrder::WorldAxes,
+            trigger: RebuildTrigger::HalfSkin,
             ..Neighbours::default()
         }
     }
@@ -87,6 +92,39 @@ impl From<NeighboursV6> for Neighbours {
             rebuilds: o.rebuilds,
             cell_size: o.cell_size,
             grid_order: GridOrder::WorldAxes,
+            trigger: RebuildTrigger::HalfSkin,
+            ..Neighbours::default()
+        }
+    }
+}
+
+/// The neighbour lists of layout 7 (today's, before the rebuild rule was saved).
+#[derive(Debug, Clone, Deserialize)]
+pub struct NeighboursV7 {
+    skin: f64,
+    gap_pair: f64,
+    gap_wall: f64,
+    pairs: PairList,
+    walls: WallContactList,
+    x_ref: Vec<DVec3>,
+    rebuilds: u64,
+    cell_size: f64,
+    grid_order: GridOrder,
+}
+
+impl From<NeighboursV7> for Neighbours {
+    fn from(o: NeighboursV7) -> Self {
+        Neighbours {
+            skin: o.skin,
+            gap_pair: o.gap_pair,
+            gap_wall: o.gap_wall,
+            pairs: o.pairs,
+            walls: o.walls,
+            x_ref: o.x_ref,
+            rebuilds: o.rebuilds,
+            cell_size: o.cell_size,
+            grid_order: o.grid_order,
+            trigger: RebuildTrigger::HalfSkin,
             ..Neighbours::default()
         }
     }

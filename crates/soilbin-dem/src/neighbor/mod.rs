@@ -20,10 +20,12 @@ use serde::{Deserialize, Serialize};
 
 use grid::Grid;
 pub use grid::GridOrder;
+pub use trigger::RebuildTrigger;
 
 mod grid;
 pub mod legacy;
 mod pairs;
+mod trigger;
 mod walls;
 
 /// Empties `v` and fills it with `n` copies of `x`. Where it must grow, it grows to `n` and 1/32
@@ -219,6 +221,41 @@ pub struct Neighbours {
     pub cell_size: f64,
     /// The grid's axis order, kept for the whole run (saved from checkpoint layout 7 on).
     pub grid_order: GridOrder,
+    /// What decides a full rebuild, kept for the whole run (saved from checkpoint layout 8 on).
+    pub trigger: RebuildTrigger,
+    /// Positions at the last build of the wall list, under [`RebuildTrigger::CheckedMovers`] (the
+    /// wall list is rebuilt when a particle has moved skin/2 from here); empty under
+    /// [`RebuildTrigger::HalfSkin`].
+    pub x_wall_ref: Vec<DVec3>,
+    /// The grid of the last full rebuild, by which the particles are still sorted (scratch: a
+    /// restored run finds it again from `x_ref`).
+    #[serde(skip)]
+    grid: Option<Grid>,
+    /// Number of steps on which a particle had moved past skin/2 and the list was checked and
+    /// found whole, so not rebuilt (not saved).
+    #[serde(skip)]
+    pub rebuilds_avoided: u64,
+    /// The movers of the last check (scratch).
+    #[serde(skip)]
+    movers: Vec<u32>,
+    /// The movers' current cells, sorted, with their indices (scratch).
+    #[serde(skip)]
+    mover_cells: Vec<(u32, u32)>,
+    /// The movers whose last search has expired, and their slacks (scratch).
+    #[serde(skip)]
+    expired: Vec<u32>,
+    #[serde(skip)]
+    slack: Vec<f64>,
+    /// Per particle, the total travel up to which its last search holds (scratch, reset at every
+    /// rebuild and restore: see [`RebuildTrigger`]).
+    #[serde(skip)]
+    expiry: Vec<f64>,
+    /// Sum of each step's longest particle step since the last rebuild (m; scratch, as `expiry`).
+    #[serde(skip)]
+    travel: f64,
+    /// Per block of [`ROW_CHUNK`] particles, the largest squared displacement at the last drift.
+    #[serde(skip)]
+    chunk_disp2: Vec<f64>,
     /// Whether the pair list holds EPSD rolling springs (set from the model, never saved).
     #[serde(skip)]
     rolling_springs: bool,
@@ -241,6 +278,9 @@ pub struct Neighbours {
     /// the list (scratch, reused).
     #[serde(skip)]
     found: Vec<Vec<u32>>,
+    /// Each chunk's wall candidates (wall, feature), found once per list build (scratch, reused).
+    #[serde(skip)]
+    found_walls: Vec<Vec<(u16, u32)>>,
 }
 
 impl Neighbours {
@@ -278,18 +318,31 @@ impl Neighbours {
         new.geometry = take(&mut old.geometry);
     }
 
-    /// Rebuilds the particle–wall list alone, for walls that moved while every particle stayed
-    /// within half its skin: no reorder, the pair list kept, the wall histories carried. `moved` is
-    /// the particles' largest displacement since the last full rebuild; the candidates reach that
+    /// Rebuilds the particle–wall list alone, for walls that moved while the pair list still
+    /// holds: no reorder, the pair list kept, the wall histories carried.
+    ///
+    /// Under [`RebuildTrigger::HalfSkin`] every particle is within skin/2 of its reference and
+    /// `moved` is the largest displacement since the last full rebuild; the candidates reach that
     /// much further, because until either trigger fires again a particle stays within skin/2 of its
     /// reference (so within skin/2 + `moved` of where it is now) and a wall within skin/2 of its
-    /// pose now: a relative motion of at most skin + `moved`, all inside the reach.
+    /// pose now: a relative motion of at most skin + `moved`, all inside the reach. Under
+    /// [`RebuildTrigger::CheckedMovers`] the wall list keeps its own reference positions
+    /// ([`Neighbours::x_wall_ref`], set here) and is rebuilt when a particle has moved skin/2 from
+    /// them, so it needs no margin and `moved` is not used.
     pub fn rebuild_walls(&mut self, p: &Particles, walls: &[Wall], moved: f64) {
         self.wall_rebuilds += 1;
         self.retire_walls();
         self.perm.clear();
         self.perm.extend(0..p.len() as u32);
-        self.build_walls(p, walls, moved);
+        let margin = match self.trigger {
+            RebuildTrigger::HalfSkin => moved,
+            RebuildTrigger::CheckedMovers => {
+                self.x_wall_ref.clear();
+                self.x_wall_ref.extend_from_slice(&p.position);
+                0.0
+            }
+        };
+        self.build_walls(p, walls, margin);
     }
 
     /// Whether the pair list keeps an EPSD rolling spring for each pair: sizes [`PairList::rolling`]
@@ -321,6 +374,7 @@ impl Neighbours {
         w.out.shrink_to_fit();
         w.geometry.shrink_to_fit();
         self.x_ref.shrink_to_fit();
+        self.x_wall_ref.shrink_to_fit();
     }
 
     /// Largest displacement² since the last rebuild that keeps the list valid.
@@ -345,35 +399,13 @@ impl Neighbours {
                 ..Default::default()
             };
             self.x_ref.clear();
+            self.x_wall_ref.clear();
+            self.grid = None;
             return;
         }
-        let r_max = p.radius.iter().copied().fold(0.0, f64::max);
-        let (lo, hi) = p
-            .position
-            .par_chunks(ROW_CHUNK)
-            .map(|c| {
-                c.iter().fold(
-                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                    |(a, b), &x| (a.min(x), b.max(x)),
-                )
-            })
-            .reduce(
-                || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                |(a, b), (c, d)| (a.min(c), b.max(d)),
-            );
-        let reach = 2.0 * r_max + self.gap_pair + self.skin;
-        let ext = (hi - lo).max(DVec3::splat(reach));
-        let mut h = reach;
-        let cap = (4 * n).max(64) as f64;
-        loop {
-            let d = (ext / h).floor() + DVec3::ONE;
-            if d.x * d.y * d.z <= cap {
-                break;
-            }
-            h *= 1.25;
-        }
+        let (grid, h) = self.grid_over(&p.position, &p.radius);
         self.cell_size = h;
-        let grid = Grid::new(lo, h, ext, self.grid_order);
+        self.grid = Some(grid);
 
         // Counting sort by cell (stable), then reorder every particle array.
         let nc = grid.cells();
@@ -416,6 +448,45 @@ impl Neighbours {
 
         self.build_pairs(p, grid);
         self.build_walls(p, walls, 0.0);
+        self.x_wall_ref.clear();
+        if self.trigger == RebuildTrigger::CheckedMovers {
+            self.x_wall_ref.extend_from_slice(&p.position);
+        }
+        // every mover searched afresh
+        self.expiry.clear();
+    }
+
+    /// The cell grid over these positions, and its cell edge: cells at least one reach wide (two
+    /// radii, the JKR reach and the skin), widened by 1/4 at a time until there are at most four a
+    /// particle. A function of the positions as a set, so that a restored run finds the grid of its
+    /// last rebuild again from the positions that rebuild saved.
+    fn grid_over(&self, position: &[DVec3], radius: &[f64]) -> (Grid, f64) {
+        let n = position.len();
+        let r_max = radius.iter().copied().fold(0.0, f64::max);
+        let (lo, hi) = position
+            .par_chunks(ROW_CHUNK)
+            .map(|c| {
+                c.iter().fold(
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                    |(a, b), &x| (a.min(x), b.max(x)),
+                )
+            })
+            .reduce(
+                || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(a, b), (c, d)| (a.min(c), b.max(d)),
+            );
+        let reach = 2.0 * r_max + self.gap_pair + self.skin;
+        let ext = (hi - lo).max(DVec3::splat(reach));
+        let mut h = reach;
+        let cap = (4 * n).max(64) as f64;
+        loop {
+            let d = (ext / h).floor() + DVec3::ONE;
+            if d.x * d.y * d.z <= cap {
+                break;
+            }
+            h *= 1.25;
+        }
+        (Grid::new(lo, h, ext, self.grid_order), h)
     }
 
     /// Bytes held by the neighbour structures (the current lists, the old lists' carried part and
@@ -448,12 +519,21 @@ impl Neighbours {
             + walls(&self.walls)
             + walls(&self.old_walls)
             + held(&self.x_ref)
+            + held(&self.x_wall_ref)
+            + held(&self.movers)
+            + held(&self.mover_cells)
+            + held(&self.expired)
+            + held(&self.slack)
+            + held(&self.expiry)
+            + held(&self.chunk_disp2)
             + held(&self.perm)
             + held(&self.cell_of)
             + held(&self.cell_start)
             + held(&self.counts)
             + self.found.iter().map(held).sum::<usize>()
             + held(&self.found)
+            + self.found_walls.iter().map(held).sum::<usize>()
+            + held(&self.found_walls)
             + self.scratch.bytes()
     }
 }

@@ -41,24 +41,30 @@ impl Neighbours {
             wl.geometry.clear();
             return;
         }
+        // Pass 1: each chunk of rows' candidates, searched once, and each row's count.
+        let chunks = n.div_ceil(ROW_CHUNK);
+        let mut found = std::mem::take(&mut self.found_walls);
+        found.resize_with(chunks, Vec::new);
         wl.start[1..]
             .par_chunks_mut(ROW_CHUNK)
+            .zip(found[..chunks].par_iter_mut())
             .enumerate()
-            .for_each(|(ch, rows)| {
+            .for_each(|(ch, (rows, list))| {
+                list.clear();
                 let mut buf = Vec::with_capacity(16);
                 for (k, slot) in rows.iter_mut().enumerate() {
                     let i = ch * ROW_CHUNK + k;
-                    let mut count = 0;
+                    let before = list.len();
                     let (x, reach) = (p.position[i], p.radius[i] + extra);
-                    for (w, b) in walls.iter().zip(bounds) {
+                    for (wi, (w, b)) in walls.iter().zip(bounds).enumerate() {
                         if !near(b, x, reach) {
                             continue;
                         }
                         buf.clear();
                         w.candidates(x, reach, &mut buf);
-                        count += buf.len() as u32;
+                        list.extend(buf.iter().map(|&f| (wi as u16, f)));
                     }
-                    *slot = count;
+                    *slot = (list.len() - before) as u32;
                 }
             });
         for i in 0..n {
@@ -71,10 +77,11 @@ impl Neighbours {
         refill(&mut wl.history, total, ContactHistory::default());
         refill(&mut wl.out, total, WallOutput::default());
         refill(&mut wl.geometry, total, None);
+        // Pass 2: each chunk's candidates copied into the list, the history carried from the old one.
         let old = &self.old_walls;
         let perm = &self.perm;
         let start = &wl.start;
-        let mut tasks = Vec::with_capacity(n / ROW_CHUNK + 1);
+        let mut tasks = Vec::with_capacity(chunks);
         {
             let (mut pa, mut wa, mut fa, mut ha) = (
                 &mut wl.particle[..],
@@ -82,7 +89,7 @@ impl Neighbours {
                 &mut wl.feature[..],
                 &mut wl.history[..],
             );
-            for ch in 0..n.div_ceil(ROW_CHUNK) {
+            for ch in 0..chunks {
                 let r0 = ch * ROW_CHUNK;
                 let r1 = ((ch + 1) * ROW_CHUNK).min(n);
                 let len = (start[r1] - start[r0]) as usize;
@@ -98,34 +105,29 @@ impl Neighbours {
             }
         }
         let has_old = !old.start.is_empty();
-        tasks.into_par_iter().for_each(|(r0, r1, pa, wa, fa, ha)| {
-            let mut buf = Vec::with_capacity(16);
-            let mut k = 0;
-            for (i, &old_index) in perm.iter().enumerate().take(r1).skip(r0) {
-                let oi = old_index as usize;
-                let (x, reach) = (p.position[i], p.radius[i] + extra);
-                for (wi, w) in walls.iter().enumerate() {
-                    if !near(&bounds[wi], x, reach) {
-                        continue;
-                    }
-                    buf.clear();
-                    w.candidates(x, reach, &mut buf);
-                    for &feat in &buf {
+        tasks
+            .into_par_iter()
+            .zip(found[..chunks].par_iter())
+            .for_each(|((r0, r1, pa, wa, fa, ha), list)| {
+                let base = start[r0] as usize;
+                for i in r0..r1 {
+                    let oi = perm[i] as usize;
+                    for k in start[i] as usize - base..start[i + 1] as usize - base {
+                        let (wi, feat) = list[k];
                         pa[k] = i as u32;
-                        wa[k] = wi as u16;
+                        wa[k] = wi;
                         fa[k] = feat;
                         if has_old && oi + 1 < old.start.len() {
                             for q in old.start[oi] as usize..old.start[oi + 1] as usize {
-                                if old.wall[q] as usize == wi && old.feature[q] == feat {
+                                if old.wall[q] == wi && old.feature[q] == feat {
                                     ha[k] = old.history[q];
                                     break;
                                 }
                             }
                         }
-                        k += 1;
                     }
                 }
-            }
-        });
+            });
+        self.found_walls = found;
     }
 }

@@ -5,7 +5,7 @@
 
 use super::state::{SimState, WallState};
 use crate::factory::FactoryState;
-use crate::neighbor::legacy::{LegacyNeighbours, NeighboursV6};
+use crate::neighbor::legacy::{LegacyNeighbours, NeighboursV6, NeighboursV7};
 use crate::neighbor::Neighbours;
 use crate::particles::Particles;
 use crate::wall::{Pose, Wrench};
@@ -31,6 +31,9 @@ pub struct LegacySimState<N = LegacyNeighbours> {
 
 /// [`SimState`] of layouts 5 and 6.
 pub type SimStateV6 = LegacySimState<NeighboursV6>;
+
+/// [`SimState`] of layout 7.
+pub type SimStateV7 = LegacySimState<NeighboursV7>;
 
 impl<N: Into<Neighbours>> From<LegacySimState<N>> for SimState {
     fn from(o: LegacySimState<N>) -> Self {

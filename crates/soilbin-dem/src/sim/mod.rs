@@ -10,7 +10,7 @@ mod state;
 
 pub use builder::{BuildPlan, SimulationBuilder, PLANNED_BYTES_PER_PARTICLE};
 pub use diagnostics::Diagnostics;
-pub use legacy::{LegacySimState, SimStateV6};
+pub use legacy::{LegacySimState, SimStateV6, SimStateV7};
 pub use state::{SimState, WallState};
 
 use crate::contact::ContactLaw;
@@ -18,7 +18,7 @@ use crate::contact::PairTable;
 use crate::error::{DemError, DemResult, Instability, InstabilityCause};
 use crate::factory::{Factory, FactoryState};
 use crate::material::MaterialSet;
-use crate::neighbor::Neighbours;
+use crate::neighbor::{Neighbours, RebuildTrigger};
 use crate::particles::Particles;
 use crate::step::{self, ForceContext};
 use crate::timestep::TimeStepInfo;
@@ -355,9 +355,11 @@ impl Simulation {
             self.rebuild_neighbours();
         }
         let t0 = Instant::now();
+        let (refs, chunk_disp2) = self.nb.drift_view(self.particles.len());
         let drift = step::kick_drift(
             &mut self.particles,
-            &self.nb.x_ref,
+            refs,
+            chunk_disp2,
             dt,
             self.model.overlap_bound,
         );
@@ -375,9 +377,19 @@ impl Simulation {
             return Err(self.instability(i, InstabilityCause::Runaway { speed, limit }));
         }
         self.move_walls(self.time, dt);
-        if disp2 > self.nb.trigger_squared() {
+        let limit2 = self.nb.trigger_squared();
+        let (full, walls_only) = match self.nb.trigger {
+            RebuildTrigger::HalfSkin => (disp2 > limit2, self.walls_moved()),
+            RebuildTrigger::CheckedMovers => (
+                !self
+                    .nb
+                    .pairs_still_hold(&self.particles, disp2, drift.step2.sqrt()),
+                drift.wall_disp2 > limit2 || self.walls_moved(),
+            ),
+        };
+        if full {
             self.rebuild_neighbours();
-        } else if self.walls_moved() {
+        } else if walls_only {
             // a tool moving through a resting bed: its list alone, not the particles' sort and pairs
             self.nb
                 .rebuild_walls(&self.particles, &self.walls, disp2.sqrt());

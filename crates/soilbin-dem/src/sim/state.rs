@@ -4,7 +4,7 @@
 use super::{jkr_reach, Simulation};
 use crate::error::{DemError, DemResult};
 use crate::factory::FactoryState;
-use crate::neighbor::Neighbours;
+use crate::neighbor::{Neighbours, RebuildTrigger};
 use crate::particles::Particles;
 use crate::wall::{Pose, Wrench};
 use glam::DVec3;
@@ -120,7 +120,12 @@ impl Simulation {
             ));
         }
         let n = state.particles.len();
+        let wall_refs = match state.neighbours.trigger {
+            RebuildTrigger::HalfSkin => 0,
+            RebuildTrigger::CheckedMovers => n,
+        };
         let consistent = state.neighbours.x_ref.len() == n
+            && state.neighbours.x_wall_ref.len() == wall_refs
             && state.neighbours.pairs.row_start.len() == n + 1
             && state.neighbours.walls.start.len() == n + 1
             && state.rolling.len() == n

@@ -56,16 +56,29 @@ impl OverlapPeak {
 }
 
 /// What the drift found: the largest squared displacement since the last rebuild (NaN if a position
-/// is not finite) and the first particle that moved more than `overlap_bound` of its radius in one step.
+/// is not finite), the largest since the wall list's own reference positions (0 without them), the
+/// largest squared step of any particle, and the first particle that moved more than
+/// `overlap_bound` of its radius in one step.
 pub(crate) struct Drift {
     pub disp2: f64,
+    pub wall_disp2: f64,
+    pub step2: f64,
     pub runaway: Option<usize>,
 }
 
 /// Stage 1: first half kick and drift. A particle that travels more than `overlap_bound` × R in one
 /// step cannot be resolved by contact (its overlap could pass the bound within the step): the energy
 /// is blowing up, and it is reported.
-pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64, overlap_bound: f64) -> Drift {
+///
+/// `chunk_disp2` receives each block of [`ROW_CHUNK`] particles' largest squared displacement since
+/// the last rebuild (one slot a block), where the rebuild rule looks for the particles that moved.
+pub(crate) fn kick_drift(
+    p: &mut Particles,
+    (x_ref, x_wall_ref): (&[DVec3], &[DVec3]),
+    chunk_disp2: &mut [f64],
+    dt: f64,
+    overlap_bound: f64,
+) -> Drift {
     let half = 0.5 * dt;
     let Particles {
         position,
@@ -78,14 +91,18 @@ pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64, overlap_bo
         radius,
         ..
     } = p;
-    let (disp2, runaway) = position
+    let walls_own = !x_wall_ref.is_empty();
+    let (disp2, wall_disp2, step2, runaway) = position
         .par_chunks_mut(ROW_CHUNK)
         .zip(velocity.par_chunks_mut(ROW_CHUNK))
         .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
+        .zip(chunk_disp2.par_iter_mut())
         .enumerate()
-        .map(|(ch, ((x, v), w))| {
+        .map(|(ch, (((x, v), w), slot))| {
             let base = ch * ROW_CHUNK;
             let mut worst: f64 = 0.0;
+            let mut worst_wall: f64 = 0.0;
+            let mut longest: f64 = 0.0;
             let mut runaway = None;
             for k in 0..x.len() {
                 let i = base + k;
@@ -94,31 +111,42 @@ pub(crate) fn kick_drift(p: &mut Particles, x_ref: &[DVec3], dt: f64, overlap_bo
                 let step = dt * v[k];
                 x[k] += step;
                 let reach = overlap_bound * radius[i];
-                if runaway.is_none() && step.length_squared() > reach * reach {
+                let s2 = step.length_squared();
+                if runaway.is_none() && s2 > reach * reach {
                     runaway = Some(i);
                 }
+                longest = longest.max(s2);
                 let d2 = (x[k] - x_ref[i]).length_squared();
                 worst = if d2.is_nan() { f64::NAN } else { worst.max(d2) };
+                if walls_own {
+                    worst_wall = worst_wall.max((x[k] - x_wall_ref[i]).length_squared());
+                }
             }
-            (worst, runaway)
+            *slot = worst;
+            (worst, worst_wall, longest, runaway)
         })
         .reduce(
-            || (0.0, None),
+            || (0.0, 0.0, 0.0, None),
             |a, b| {
                 let d = if a.0.is_nan() || b.0.is_nan() {
                     f64::NAN
                 } else {
                     a.0.max(b.0)
                 };
-                let r = match (a.1, b.1) {
+                let r = match (a.3, b.3) {
                     (Some(x), Some(y)) => Some(x.min(y)),
                     (x, None) => x,
                     (None, y) => y,
                 };
-                (d, r)
+                (d, a.1.max(b.1), a.2.max(b.2), r)
             },
         );
-    Drift { disp2, runaway }
+    Drift {
+        disp2,
+        wall_disp2,
+        step2,
+        runaway,
+    }
 }
 
 /// The slices of a block of rows, cut in two at a contact offset and a row offset.

@@ -1,0 +1,284 @@
+//! When the pair list must be rebuilt.
+//!
+//! The Verlet list holds every pair closer than R_i + R_j + gap + skin at its build, so it stays
+//! whole while no two particles have closed in by more than the skin: certainly while each has
+//! moved at most skin/2 from its reference position (the classic rule, [`RebuildTrigger::HalfSkin`]).
+//! A tool ploughing through a resting bed breaks that rule near the tool at once, while the rest of
+//! the bed has not moved at all, and every such rebuild sorts and lists the whole bed again.
+//!
+//! [`RebuildTrigger::CheckedMovers`] looks first: once some particle has passed skin/2 (a *mover*),
+//! the pairs that may have closed in by more than the skin all have a mover in them (two resting
+//! particles have closed in by at most skin/2 + skin/2). So each mover's neighbourhood is searched
+//! at its current position — the resting particles through the last rebuild's grid (their
+//! reference cells lie within one cell of any partner, since a reference is within skin/2 of its
+//! particle and the cell is wider than a reach plus the skin), the movers through their own cells
+//! now — and the list is rebuilt only when a pair within reach, R_i + R_j + gap, is missing from it.
+//!
+//! A search also measures the mover's *slack* s: how much nearer any particle off its list row may
+//! come before it is within reach (at most skin/2, what the cells promise beyond those searched).
+//! Two particles close in by at most the sum of their travels, and each travels at most
+//! T = Σ (the step's longest particle step); so the mover is searched again only once T has grown
+//! by s/2 since. Every step the list is whole by construction, and the rebuild comes at the first
+//! step a pair within reach is missing, whenever the movers were searched. The wall list, which the
+//! old rule tied to the same references, keeps its own ([`Neighbours::x_wall_ref`]) and is rebuilt
+//! alone when a particle has moved skin/2 from them. When more than an eighth of the bed moves
+//! (a pour), a rebuild is cheaper than the check.
+
+use super::grid::Grid;
+use super::Neighbours;
+use crate::particles::Particles;
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What decides a full rebuild of the lists. A run keeps the rule it began with (checkpoint
+/// layout 8 records it; older layouts continue under the rule they ran with), since the rebuilds
+/// reorder the particles and so every sum.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RebuildTrigger {
+    /// Everything rebuilt as soon as any particle has moved skin/2 from its reference: every run
+    /// before checkpoint layout 8, and their restarts.
+    HalfSkin,
+    /// Past skin/2, the movers' neighbourhoods are searched and the lists rebuilt only when a pair
+    /// within reach is missing (this module's text). Every new run.
+    #[default]
+    CheckedMovers,
+}
+
+/// Movers a check takes on beyond which it rebuilds instead: an eighth of the particles, and a few.
+fn mover_cap(n: usize) -> usize {
+    n / 8 + 16
+}
+
+/// Movers per parallel task of the check (a fixed size, so nothing depends on the thread count;
+/// each task writes its own movers' slacks).
+const MOVER_CHUNK: usize = 64;
+
+/// One check's view: the particles, the last rebuild's grid and the movers by their current cell.
+struct Check<'a> {
+    p: &'a Particles,
+    grid: Grid,
+    cell_start: &'a [u32],
+    movers: &'a [(u32, u32)],
+    row_start: &'a [u32],
+    second: &'a [u32],
+    gap: f64,
+    half_skin: f64,
+}
+
+impl Check<'_> {
+    /// Mover `m`'s slack: how much nearer than now any particle off its list row may come before it
+    /// is within reach (at most skin/2, all that the cells promise beyond the ones searched);
+    /// −∞ when one already is.
+    fn slack(&self, m: usize) -> f64 {
+        let (p, grid) = (self.p, &self.grid);
+        let xm = p.position[m];
+        let c = grid.coords(xm);
+        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(grid.dims[0] - 1));
+        let mut slack = self.half_skin;
+        for dz in -1..=1_i64 {
+            for dy in -1..=1_i64 {
+                let (y, z) = (c[1] as i64 + dy, c[2] as i64 + dz);
+                if y < 0 || z < 0 || y >= grid.dims[1] as i64 || z >= grid.dims[2] as i64 {
+                    continue;
+                }
+                let (y, z) = (y as usize, z as usize);
+                // a row of up to three cells, contiguous in the linear index
+                let (lo, hi) = (grid.linear([x0, y, z]), grid.linear([x1, y, z]) + 1);
+                // every particle whose reference lies in them (the resting ones among them)
+                for j in self.cell_start[lo]..self.cell_start[hi] {
+                    if !self.nearest_is_listed(m, j as usize, &mut slack) {
+                        return f64::NEG_INFINITY;
+                    }
+                }
+                // the movers now in them
+                let (lo, hi) = (lo as u32, hi as u32);
+                let a = self.movers.partition_point(|&(k, _)| k < lo);
+                let b = self.movers.partition_point(|&(k, _)| k < hi);
+                for &(_, j) in &self.movers[a..b] {
+                    if !self.nearest_is_listed(m, j as usize, &mut slack) {
+                        return f64::NEG_INFINITY;
+                    }
+                }
+            }
+        }
+        slack
+    }
+
+    /// Narrows `slack` by particle `j` if it is off `m`'s list and nearer than reach + slack;
+    /// false if it is off the list and within reach (R_m + R_j + the JKR reach).
+    #[inline]
+    fn nearest_is_listed(&self, m: usize, j: usize, slack: &mut f64) -> bool {
+        let p = self.p;
+        let reach = p.radius[m] + p.radius[j] + self.gap;
+        let d2 = (p.position[j] - p.position[m]).length_squared();
+        let near = reach + *slack;
+        if j == m || d2 >= near * near || self.listed(m, j) {
+            return true;
+        }
+        if d2 <= reach * reach {
+            return false;
+        }
+        *slack = slack.min(d2.sqrt() - reach);
+        true
+    }
+
+    /// Whether the pair (i, j) is in the list (stored in the row of the smaller index).
+    fn listed(&self, i: usize, j: usize) -> bool {
+        let (a, b) = (i.min(j), i.max(j) as u32);
+        let (lo, hi) = (self.row_start[a] as usize, self.row_start[a + 1] as usize);
+        self.second[lo..hi].contains(&b)
+    }
+}
+
+impl Neighbours {
+    /// The drift's view: the reference positions (the rebuild's and the wall list's) and a slot a
+    /// block of [`ROW_CHUNK`](super::ROW_CHUNK) particles for its largest squared displacement.
+    pub(crate) fn drift_view(&mut self, n: usize) -> ((&[DVec3], &[DVec3]), &mut [f64]) {
+        let chunks = n.div_ceil(super::ROW_CHUNK);
+        if self.chunk_disp2.len() != chunks {
+            super::refill(&mut self.chunk_disp2, chunks, 0.0);
+        }
+        ((&self.x_ref, &self.x_wall_ref), &mut self.chunk_disp2)
+    }
+
+    /// Under [`RebuildTrigger::CheckedMovers`], after the drift (largest squared displacement
+    /// `disp2` since the rebuild, longest step `step` of any particle): whether the pair list still
+    /// holds every pair within reach at the current positions (this module's text). False asks for
+    /// a full rebuild; so does a bed with more movers than the check takes on.
+    ///
+    /// A mover's check holds while no particle can have closed in on it by its slack: each check
+    /// records the distance all particles together may still travel, the sum of each step's
+    /// longest step, before that mover is searched again. Which steps rebuild does not depend on
+    /// when the movers were searched (a rebuild comes at the first step a pair within reach is
+    /// missing), so the record is not saved and a restored run searches every mover once more.
+    /// Allocates nothing once its scratch has grown.
+    pub(crate) fn pairs_still_hold(&mut self, p: &Particles, disp2: f64, step: f64) -> bool {
+        let n = p.len();
+        if n != self.x_ref.len() {
+            return false;
+        }
+        if self.expiry.len() != n {
+            super::refill(&mut self.expiry, n, 0.0);
+            self.travel = 0.0;
+        }
+        self.travel += step;
+        let limit2 = self.trigger_squared();
+        if disp2 <= limit2 {
+            return true;
+        }
+        let cap = mover_cap(n);
+        self.movers.clear();
+        self.expired.clear();
+        for (ch, &worst) in self.chunk_disp2.iter().enumerate() {
+            if worst <= limit2 {
+                continue;
+            }
+            let r0 = ch * super::ROW_CHUNK;
+            for i in r0..(r0 + super::ROW_CHUNK).min(n) {
+                if (p.position[i] - self.x_ref[i]).length_squared() > limit2 {
+                    if self.movers.len() == cap {
+                        return false;
+                    }
+                    self.movers.push(i as u32);
+                    if self.expiry[i] <= self.travel {
+                        self.expired.push(i as u32);
+                    }
+                }
+            }
+        }
+        if !self.expired.is_empty() && !self.search_expired(p) {
+            return false;
+        }
+        self.rebuilds_avoided += 1;
+        true
+    }
+
+    /// Searches the expired movers' neighbourhoods; records each one's next search, or returns
+    /// false if a pair within reach is missing.
+    fn search_expired(&mut self, p: &Particles) -> bool {
+        if self.grid.is_none() && !self.recover_grid(p) {
+            return false;
+        }
+        let Some(grid) = self.grid else {
+            return false;
+        };
+        self.mover_cells.clear();
+        self.mover_cells.extend(
+            self.movers
+                .iter()
+                .map(|&m| (grid.linear(grid.coords(p.position[m as usize])) as u32, m)),
+        );
+        self.mover_cells.sort_unstable();
+        let check = Check {
+            p,
+            grid,
+            cell_start: &self.cell_start,
+            movers: &self.mover_cells,
+            row_start: &self.pairs.row_start,
+            second: &self.pairs.second,
+            gap: self.gap_pair,
+            half_skin: 0.5 * self.skin,
+        };
+        super::refill(&mut self.slack, self.expired.len(), 0.0);
+        self.slack
+            .par_chunks_mut(MOVER_CHUNK)
+            .zip(self.expired.par_chunks(MOVER_CHUNK))
+            .for_each(|(out, ms)| {
+                for (s, &m) in out.iter_mut().zip(ms) {
+                    *s = check.slack(m as usize);
+                }
+            });
+        if self.slack.contains(&f64::NEG_INFINITY) {
+            return false;
+        }
+        // two particles close in by at most the sum of their travels, each at most the total of the
+        // longest steps; a millionth of the slack and a picometre kept back for the rounding
+        for (&m, &s) in self.expired.iter().zip(&self.slack) {
+            self.expiry[m as usize] = self.travel + 0.5 * s * (1.0 - 1e-6) - 1e-12;
+        }
+        true
+    }
+
+    /// The last rebuild's grid and cell ranges, found again from the reference positions (a
+    /// restored run: the grid is a function of the positions the rebuild saved, and the particles
+    /// are still in its cell order). False, asking for a rebuild, if they are not in cell order.
+    fn recover_grid(&mut self, p: &Particles) -> bool {
+        let (grid, _) = self.grid_over(&self.x_ref, &p.radius);
+        let nc = grid.cells();
+        self.cell_start.clear();
+        self.cell_start.resize(nc + 1, 0);
+        let mut last = 0;
+        for &x in &self.x_ref {
+            let c = grid.linear(grid.coords(x));
+            if c < last {
+                return false;
+            }
+            last = c;
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..nc {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.grid = Some(grid);
+        true
+    }
+
+    /// Pairs within reach (R_i + R_j + the JKR reach) at the current positions that the list does
+    /// not hold, by brute force over all pairs: what a whole list leaves empty (for tests; O(N²)).
+    pub fn pairs_missing(&self, p: &Particles) -> Vec<(usize, usize)> {
+        let pl = &self.pairs;
+        let mut out = Vec::new();
+        for i in 0..p.len() {
+            let row = &pl.second[pl.row_start[i] as usize..pl.row_start[i + 1] as usize];
+            for j in i + 1..p.len() {
+                let reach = p.radius[i] + p.radius[j] + self.gap_pair;
+                let d: DVec3 = p.position[j] - p.position[i];
+                if d.length_squared() <= reach * reach && !row.contains(&(j as u32)) {
+                    out.push((i, j));
+                }
+            }
+        }
+        out
+    }
+}
