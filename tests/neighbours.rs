@@ -210,7 +210,7 @@ fn jkr_pair_across_a_gap_is_never_dropped() {
 
 /// A sphere shot through a resting bed: under the checked rule (`RebuildTrigger::CheckedMovers`,
 /// every new run) the list is rebuilt only when a pair within reach is missing, so at every step a
-/// brute-force search finds none missing; the wall list, rebuilt from its own references, holds every
+/// brute-force search finds none missing; the wall list, rebuilt by the particles' summed steps, holds every
 /// sphere within reach of the bin. The same state run under the skin/2 rule (every run before
 /// checkpoint layout 8) rebuilds more often and follows the same trajectory up to rounding.
 #[test]
@@ -251,7 +251,7 @@ fn a_sphere_shot_through_a_bed_leaves_no_pair_unlisted_with_fewer_rebuilds() {
     let mut old_rule = sim.clone();
     let mut saved = old_rule.state();
     saved.neighbours.trigger = RebuildTrigger::HalfSkin;
-    saved.neighbours.x_wall_ref.clear();
+    saved.neighbours.wall_travel = 0.0;
     old_rule.restore(saved).unwrap();
 
     let count = |sim: &Simulation| (sim.neighbours().rebuilds, sim.neighbours().rebuilds_avoided);

@@ -114,9 +114,10 @@ fn on_wall(sim: &Simulation, w: u16, touching: bool) -> std::collections::BTreeS
 }
 
 /// A plate closing on a sphere at rest, at 2 m/s, with no gravity: the sphere never moves, so only
-/// the plate's list is rebuilt, every skin/2 of its travel. The contact must start the step the
-/// plate reaches the sphere, t* = gap / v — a reach short of the plate's travel between rebuilds
-/// would find it up to skin/2 late.
+/// the plate's list is rebuilt, every skin of its travel (the sphere's travel, zero, leaves the whole
+/// skin to the plate; skin/2 under the rule of runs before checkpoint layout 8). The contact must
+/// start the step the plate reaches the sphere, t* = gap / v — a reach short of the plate's travel
+/// between rebuilds would find it up to a skin late.
 #[test]
 fn a_plate_meets_a_resting_sphere_on_time() {
     // several gaps, so that the last rebuild before the contact falls at every phase of the travel
@@ -173,8 +174,9 @@ fn plate_meets_sphere(gap: f64) {
         gap / v
     );
     let nb = sim.neighbours();
+    // the plate travels one gap, 7.6–8 mm, to the contact: a rebuild every 0.8 mm skin makes 9
     assert!(
-        nb.wall_rebuilds >= 10,
+        nb.wall_rebuilds >= 9,
         "{} wall-list rebuilds",
         nb.wall_rebuilds
     );

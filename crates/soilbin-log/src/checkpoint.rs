@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 /// Leading bytes of every checkpoint payload.
 pub const MAGIC: &[u8; 8] = b"SBCKPT\0\0";
 /// Layout version; bumped when the layout changes. Version 8 adds the rebuild rule and the wall
-/// list's own reference positions to the neighbour lists (a run keeps the rule it began with; older
+/// list's summed particle travel to the neighbour lists (a run keeps the rule it began with; older
 /// layouts continue under the skin/2 rule). 7 adds the cell grid's axis order to the
 /// neighbour lists (a run keeps the order it began with; older layouts continue in world order). 6 adds the rest rule's state after the
 /// drive's (an angle-of-repose trial resumed stops where the uninterrupted one stops); 5 keeps EPSD's rolling springs beside

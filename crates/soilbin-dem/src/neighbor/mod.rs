@@ -223,10 +223,11 @@ pub struct Neighbours {
     pub grid_order: GridOrder,
     /// What decides a full rebuild, kept for the whole run (saved from checkpoint layout 8 on).
     pub trigger: RebuildTrigger,
-    /// Positions at the last build of the wall list, under [`RebuildTrigger::CheckedMovers`] (the
-    /// wall list is rebuilt when a particle has moved skin/2 from here); empty under
-    /// [`RebuildTrigger::HalfSkin`].
-    pub x_wall_ref: Vec<DVec3>,
+    /// Under [`RebuildTrigger::CheckedMovers`], the sum of each step's longest particle step since
+    /// the wall list was last built (m): no particle has moved further since, and the list is
+    /// rebuilt when this and the walls' own travel pass the skin (saved from layout 8 on; 0 under
+    /// [`RebuildTrigger::HalfSkin`]).
+    pub wall_travel: f64,
     /// The grid of the last full rebuild, by which the particles are still sorted (scratch: a
     /// restored run finds it again from `x_ref`).
     #[serde(skip)]
@@ -246,11 +247,15 @@ pub struct Neighbours {
     expired: Vec<u32>,
     #[serde(skip)]
     slack: Vec<f64>,
-    /// Per particle, the total travel up to which its last search holds (scratch, reset at every
-    /// rebuild and restore: see [`RebuildTrigger`]).
+    /// For each of `movers`, the total travel up to which its last search holds (scratch, emptied
+    /// at every rebuild and restore: see [`RebuildTrigger`]), and the next step's buffers.
     #[serde(skip)]
-    expiry: Vec<f64>,
-    /// Sum of each step's longest particle step since the last rebuild (m; scratch, as `expiry`).
+    mover_expiry: Vec<f64>,
+    #[serde(skip)]
+    next_movers: Vec<u32>,
+    #[serde(skip)]
+    next_expiry: Vec<f64>,
+    /// Sum of each step's longest particle step since the last rebuild (m; scratch, as `mover_expiry`).
     #[serde(skip)]
     travel: f64,
     /// Per block of [`ROW_CHUNK`] particles, the largest squared displacement at the last drift.
@@ -326,9 +331,9 @@ impl Neighbours {
     /// much further, because until either trigger fires again a particle stays within skin/2 of its
     /// reference (so within skin/2 + `moved` of where it is now) and a wall within skin/2 of its
     /// pose now: a relative motion of at most skin + `moved`, all inside the reach. Under
-    /// [`RebuildTrigger::CheckedMovers`] the wall list keeps its own reference positions
-    /// ([`Neighbours::x_wall_ref`], set here) and is rebuilt when a particle has moved skin/2 from
-    /// them, so it needs no margin and `moved` is not used.
+    /// [`RebuildTrigger::CheckedMovers`] the list is rebuilt when the particles' summed longest
+    /// steps since ([`Neighbours::wall_travel`], reset here) and the walls' travel pass the skin,
+    /// so it needs no margin and `moved` is not used.
     pub fn rebuild_walls(&mut self, p: &Particles, walls: &[Wall], moved: f64) {
         self.wall_rebuilds += 1;
         self.retire_walls();
@@ -337,8 +342,7 @@ impl Neighbours {
         let margin = match self.trigger {
             RebuildTrigger::HalfSkin => moved,
             RebuildTrigger::CheckedMovers => {
-                self.x_wall_ref.clear();
-                self.x_wall_ref.extend_from_slice(&p.position);
+                self.wall_travel = 0.0;
                 0.0
             }
         };
@@ -374,7 +378,6 @@ impl Neighbours {
         w.out.shrink_to_fit();
         w.geometry.shrink_to_fit();
         self.x_ref.shrink_to_fit();
-        self.x_wall_ref.shrink_to_fit();
     }
 
     /// Largest displacement² since the last rebuild that keeps the list valid.
@@ -399,7 +402,7 @@ impl Neighbours {
                 ..Default::default()
             };
             self.x_ref.clear();
-            self.x_wall_ref.clear();
+            self.wall_travel = 0.0;
             self.grid = None;
             return;
         }
@@ -448,12 +451,11 @@ impl Neighbours {
 
         self.build_pairs(p, grid);
         self.build_walls(p, walls, 0.0);
-        self.x_wall_ref.clear();
-        if self.trigger == RebuildTrigger::CheckedMovers {
-            self.x_wall_ref.extend_from_slice(&p.position);
-        }
-        // every mover searched afresh
-        self.expiry.clear();
+        self.wall_travel = 0.0;
+        // the particles have new indices: every mover searched afresh
+        self.movers.clear();
+        self.mover_expiry.clear();
+        self.travel = 0.0;
     }
 
     /// The cell grid over these positions, and its cell edge: cells at least one reach wide (two
@@ -519,12 +521,13 @@ impl Neighbours {
             + walls(&self.walls)
             + walls(&self.old_walls)
             + held(&self.x_ref)
-            + held(&self.x_wall_ref)
             + held(&self.movers)
             + held(&self.mover_cells)
             + held(&self.expired)
             + held(&self.slack)
-            + held(&self.expiry)
+            + held(&self.mover_expiry)
+            + held(&self.next_movers)
+            + held(&self.next_expiry)
             + held(&self.chunk_disp2)
             + held(&self.perm)
             + held(&self.cell_of)

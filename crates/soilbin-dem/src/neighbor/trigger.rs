@@ -20,9 +20,10 @@
 //! T = Σ (the step's longest particle step); so the mover is searched again only once T has grown
 //! by s/2 since. Every step the list is whole by construction, and the rebuild comes at the first
 //! step a pair within reach is missing, whenever the movers were searched. The wall list, which the
-//! old rule tied to the same references, keeps its own ([`Neighbours::x_wall_ref`]) and is rebuilt
-//! alone when a particle has moved skin/2 from them. When more than an eighth of the bed moves
-//! (a pour), a rebuild is cheaper than the check.
+//! old rule tied to the same references, is rebuilt alone when T since its build
+//! ([`Neighbours::wall_travel`]) and the farthest wall's travel together pass the skin its
+//! candidates reach beyond contact. When more than an eighth of the bed moves (a pour), a rebuild
+//! is cheaper than the check.
 
 use super::grid::Grid;
 use super::Neighbours;
@@ -132,14 +133,24 @@ impl Check<'_> {
 }
 
 impl Neighbours {
-    /// The drift's view: the reference positions (the rebuild's and the wall list's) and a slot a
-    /// block of [`ROW_CHUNK`](super::ROW_CHUNK) particles for its largest squared displacement.
-    pub(crate) fn drift_view(&mut self, n: usize) -> ((&[DVec3], &[DVec3]), &mut [f64]) {
+    /// The drift's view: the reference positions and a slot a block of
+    /// [`ROW_CHUNK`](super::ROW_CHUNK) particles for its largest squared displacement.
+    pub(crate) fn drift_view(&mut self, n: usize) -> (&[DVec3], &mut [f64]) {
         let chunks = n.div_ceil(super::ROW_CHUNK);
         if self.chunk_disp2.len() != chunks {
             super::refill(&mut self.chunk_disp2, chunks, 0.0);
         }
-        ((&self.x_ref, &self.x_wall_ref), &mut self.chunk_disp2)
+        (&self.x_ref, &mut self.chunk_disp2)
+    }
+
+    /// Under [`RebuildTrigger::CheckedMovers`], after the drift's longest step `step`: whether the
+    /// wall list must be rebuilt, because the particles' summed longest steps since its build
+    /// ([`Neighbours::wall_travel`]) and the farthest wall's travel `walls_moved` could together
+    /// have closed a gap by more than the skin its candidates reach beyond contact (a millionth of
+    /// the skin and a picometre kept back for the rounding).
+    pub(crate) fn walls_need_rebuild(&mut self, step: f64, walls_moved: f64) -> bool {
+        self.wall_travel += step;
+        self.wall_travel + walls_moved > self.skin * (1.0 - 1e-6) - 1e-12
     }
 
     /// Under [`RebuildTrigger::CheckedMovers`], after the drift (largest squared displacement
@@ -158,35 +169,49 @@ impl Neighbours {
         if n != self.x_ref.len() {
             return false;
         }
-        if self.expiry.len() != n {
-            super::refill(&mut self.expiry, n, 0.0);
-            self.travel = 0.0;
-        }
         self.travel += step;
         let limit2 = self.trigger_squared();
         if disp2 <= limit2 {
+            self.movers.clear();
+            self.mover_expiry.clear();
             return true;
         }
+        // this step's movers, in index order, each with the record of its last search (merged
+        // from the last step's movers, which are in index order too)
         let cap = mover_cap(n);
-        self.movers.clear();
+        self.next_movers.clear();
+        self.next_expiry.clear();
         self.expired.clear();
+        let mut q = 0;
         for (ch, &worst) in self.chunk_disp2.iter().enumerate() {
             if worst <= limit2 {
                 continue;
             }
             let r0 = ch * super::ROW_CHUNK;
             for i in r0..(r0 + super::ROW_CHUNK).min(n) {
-                if (p.position[i] - self.x_ref[i]).length_squared() > limit2 {
-                    if self.movers.len() == cap {
-                        return false;
-                    }
-                    self.movers.push(i as u32);
-                    if self.expiry[i] <= self.travel {
-                        self.expired.push(i as u32);
-                    }
+                if (p.position[i] - self.x_ref[i]).length_squared() <= limit2 {
+                    continue;
                 }
+                if self.next_movers.len() == cap {
+                    return false;
+                }
+                let i = i as u32;
+                while q < self.movers.len() && self.movers[q] < i {
+                    q += 1;
+                }
+                let expiry = match self.movers.get(q) {
+                    Some(&m) if m == i => self.mover_expiry[q],
+                    _ => f64::NEG_INFINITY,
+                };
+                if expiry <= self.travel {
+                    self.expired.push(self.next_movers.len() as u32);
+                }
+                self.next_movers.push(i);
+                self.next_expiry.push(expiry);
             }
         }
+        std::mem::swap(&mut self.movers, &mut self.next_movers);
+        std::mem::swap(&mut self.mover_expiry, &mut self.next_expiry);
         if !self.expired.is_empty() && !self.search_expired(p) {
             return false;
         }
@@ -194,8 +219,8 @@ impl Neighbours {
         true
     }
 
-    /// Searches the expired movers' neighbourhoods; records each one's next search, or returns
-    /// false if a pair within reach is missing.
+    /// Searches the expired movers' neighbourhoods (`expired` holds their places in `movers`);
+    /// records each one's next search, or returns false if a pair within reach is missing.
     fn search_expired(&mut self, p: &Particles) -> bool {
         if self.grid.is_none() && !self.recover_grid(p) {
             return false;
@@ -220,13 +245,14 @@ impl Neighbours {
             gap: self.gap_pair,
             half_skin: 0.5 * self.skin,
         };
+        let movers = &self.movers;
         super::refill(&mut self.slack, self.expired.len(), 0.0);
         self.slack
             .par_chunks_mut(MOVER_CHUNK)
             .zip(self.expired.par_chunks(MOVER_CHUNK))
-            .for_each(|(out, ms)| {
-                for (s, &m) in out.iter_mut().zip(ms) {
-                    *s = check.slack(m as usize);
+            .for_each(|(out, ks)| {
+                for (s, &k) in out.iter_mut().zip(ks) {
+                    *s = check.slack(movers[k as usize] as usize);
                 }
             });
         if self.slack.contains(&f64::NEG_INFINITY) {
@@ -234,8 +260,8 @@ impl Neighbours {
         }
         // two particles close in by at most the sum of their travels, each at most the total of the
         // longest steps; a millionth of the slack and a picometre kept back for the rounding
-        for (&m, &s) in self.expired.iter().zip(&self.slack) {
-            self.expiry[m as usize] = self.travel + 0.5 * s * (1.0 - 1e-6) - 1e-12;
+        for (&k, &s) in self.expired.iter().zip(&self.slack) {
+            self.mover_expiry[k as usize] = self.travel + 0.5 * s * (1.0 - 1e-6) - 1e-12;
         }
         true
     }

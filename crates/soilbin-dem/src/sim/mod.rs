@@ -301,6 +301,15 @@ impl Simulation {
         }
     }
 
+    /// The farthest any wall surface has moved since the last build of the wall list (m).
+    fn walls_travel(&self) -> f64 {
+        self.walls
+            .iter()
+            .zip(&self.wall_ref)
+            .map(|(w, r)| w.displacement_bound(r, &w.pose))
+            .fold(0.0, f64::max)
+    }
+
     /// True when some wall surface moved more than half the skin since the last rebuild.
     fn walls_moved(&self) -> bool {
         let limit = 0.5 * self.nb.skin;
@@ -355,10 +364,10 @@ impl Simulation {
             self.rebuild_neighbours();
         }
         let t0 = Instant::now();
-        let (refs, chunk_disp2) = self.nb.drift_view(self.particles.len());
+        let (x_ref, chunk_disp2) = self.nb.drift_view(self.particles.len());
         let drift = step::kick_drift(
             &mut self.particles,
-            refs,
+            x_ref,
             chunk_disp2,
             dt,
             self.model.overlap_bound,
@@ -380,12 +389,14 @@ impl Simulation {
         let limit2 = self.nb.trigger_squared();
         let (full, walls_only) = match self.nb.trigger {
             RebuildTrigger::HalfSkin => (disp2 > limit2, self.walls_moved()),
-            RebuildTrigger::CheckedMovers => (
-                !self
-                    .nb
-                    .pairs_still_hold(&self.particles, disp2, drift.step2.sqrt()),
-                drift.wall_disp2 > limit2 || self.walls_moved(),
-            ),
+            RebuildTrigger::CheckedMovers => {
+                let step = drift.step2.sqrt();
+                let walls_moved = self.walls_travel();
+                (
+                    !self.nb.pairs_still_hold(&self.particles, disp2, step),
+                    self.nb.walls_need_rebuild(step, walls_moved),
+                )
+            }
         };
         if full {
             self.rebuild_neighbours();

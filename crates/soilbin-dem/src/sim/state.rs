@@ -120,12 +120,10 @@ impl Simulation {
             ));
         }
         let n = state.particles.len();
-        let wall_refs = match state.neighbours.trigger {
-            RebuildTrigger::HalfSkin => 0,
-            RebuildTrigger::CheckedMovers => n,
-        };
         let consistent = state.neighbours.x_ref.len() == n
-            && state.neighbours.x_wall_ref.len() == wall_refs
+            && (state.neighbours.trigger == RebuildTrigger::CheckedMovers
+                || state.neighbours.wall_travel == 0.0)
+            && state.neighbours.wall_travel.is_finite()
             && state.neighbours.pairs.row_start.len() == n + 1
             && state.neighbours.walls.start.len() == n + 1
             && state.rolling.len() == n

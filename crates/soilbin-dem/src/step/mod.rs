@@ -56,12 +56,10 @@ impl OverlapPeak {
 }
 
 /// What the drift found: the largest squared displacement since the last rebuild (NaN if a position
-/// is not finite), the largest since the wall list's own reference positions (0 without them), the
-/// largest squared step of any particle, and the first particle that moved more than
-/// `overlap_bound` of its radius in one step.
+/// is not finite), the largest squared step of any particle, and the first particle that moved more
+/// than `overlap_bound` of its radius in one step.
 pub(crate) struct Drift {
     pub disp2: f64,
-    pub wall_disp2: f64,
     pub step2: f64,
     pub runaway: Option<usize>,
 }
@@ -74,7 +72,7 @@ pub(crate) struct Drift {
 /// the last rebuild (one slot a block), where the rebuild rule looks for the particles that moved.
 pub(crate) fn kick_drift(
     p: &mut Particles,
-    (x_ref, x_wall_ref): (&[DVec3], &[DVec3]),
+    x_ref: &[DVec3],
     chunk_disp2: &mut [f64],
     dt: f64,
     overlap_bound: f64,
@@ -91,8 +89,7 @@ pub(crate) fn kick_drift(
         radius,
         ..
     } = p;
-    let walls_own = !x_wall_ref.is_empty();
-    let (disp2, wall_disp2, step2, runaway) = position
+    let (disp2, step2, runaway) = position
         .par_chunks_mut(ROW_CHUNK)
         .zip(velocity.par_chunks_mut(ROW_CHUNK))
         .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
@@ -101,7 +98,6 @@ pub(crate) fn kick_drift(
         .map(|(ch, (((x, v), w), slot))| {
             let base = ch * ROW_CHUNK;
             let mut worst: f64 = 0.0;
-            let mut worst_wall: f64 = 0.0;
             let mut longest: f64 = 0.0;
             let mut runaway = None;
             for k in 0..x.len() {
@@ -118,32 +114,28 @@ pub(crate) fn kick_drift(
                 longest = longest.max(s2);
                 let d2 = (x[k] - x_ref[i]).length_squared();
                 worst = if d2.is_nan() { f64::NAN } else { worst.max(d2) };
-                if walls_own {
-                    worst_wall = worst_wall.max((x[k] - x_wall_ref[i]).length_squared());
-                }
             }
             *slot = worst;
-            (worst, worst_wall, longest, runaway)
+            (worst, longest, runaway)
         })
         .reduce(
-            || (0.0, 0.0, 0.0, None),
+            || (0.0, 0.0, None),
             |a, b| {
                 let d = if a.0.is_nan() || b.0.is_nan() {
                     f64::NAN
                 } else {
                     a.0.max(b.0)
                 };
-                let r = match (a.3, b.3) {
+                let r = match (a.2, b.2) {
                     (Some(x), Some(y)) => Some(x.min(y)),
                     (x, None) => x,
                     (None, y) => y,
                 };
-                (d, a.1.max(b.1), a.2.max(b.2), r)
+                (d, a.1.max(b.1), r)
             },
         );
     Drift {
         disp2,
-        wall_disp2,
         step2,
         runaway,
     }
