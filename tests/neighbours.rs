@@ -12,29 +12,35 @@ fn soil() -> Material {
     Material::from_shear(2650.0, 1.0e7, 0.3).unwrap()
 }
 
-/// Every touching pair (and every JKR pair within reach) is in the list, after many rebuilds.
-#[test]
-fn pair_list_contains_every_contact_of_a_brute_force_search() {
+/// A cohesive lattice of `n` spheres (2.25–2.75 mm, `spacing` apart, seed `seed`) falling into a
+/// square bin `side` wide, at 2.5e-5 s a step.
+fn lattice_in_bin(n: [usize; 3], spacing: f64, side: f64, seed: u64) -> Simulation {
     let s = setup(soil(), interaction(0.5, 0.5, 0.1, 1.43));
     let ps = lattice(
         s.particle,
-        [12, 12, 12],
-        5.2e-3,
+        n,
+        spacing,
         DVec3::splat(3e-3),
         (2.25e-3, 2.75e-3),
-        7,
+        seed,
     );
-    let mut sim = SimulationBuilder::new(s.mats.clone())
+    SimulationBuilder::new(s.mats.clone())
         .gravity(DVec3::new(0.0, 0.0, -9.81))
         .time_step(TimeStep::Fixed(2.5e-5))
         .wall(Wall::fixed(
             "bin",
-            BoxInner::bin(DVec3::ZERO, DVec3::new(0.07, 0.07, 0.2)),
+            BoxInner::bin(DVec3::ZERO, DVec3::new(side, side, 0.2)),
             s.wall,
         ))
         .particles(ps)
         .build()
-        .unwrap();
+        .unwrap()
+}
+
+/// Every touching pair (and every JKR pair within reach) is in the list, after many rebuilds.
+#[test]
+fn pair_list_contains_every_contact_of_a_brute_force_search() {
+    let mut sim = lattice_in_bin([12, 12, 12], 5.2e-3, 0.07, 7);
     sim.run(1500).unwrap();
     assert!(
         sim.neighbours().rebuilds > 3,
@@ -215,26 +221,7 @@ fn jkr_pair_across_a_gap_is_never_dropped() {
 /// checkpoint layout 8) rebuilds more often and follows the same trajectory up to rounding.
 #[test]
 fn a_sphere_shot_through_a_bed_leaves_no_pair_unlisted_with_fewer_rebuilds() {
-    let s = setup(soil(), interaction(0.5, 0.5, 0.1, 1.43));
-    let ps = lattice(
-        s.particle,
-        [8, 8, 5],
-        5.0e-3,
-        DVec3::splat(3e-3),
-        (2.25e-3, 2.75e-3),
-        5,
-    );
-    let mut sim = SimulationBuilder::new(s.mats.clone())
-        .gravity(DVec3::new(0.0, 0.0, -9.81))
-        .time_step(TimeStep::Fixed(2.5e-5))
-        .wall(Wall::fixed(
-            "bin",
-            BoxInner::bin(DVec3::ZERO, DVec3::new(0.045, 0.045, 0.2)),
-            s.wall,
-        ))
-        .particles(ps)
-        .build()
-        .unwrap();
+    let mut sim = lattice_in_bin([8, 8, 5], 5.0e-3, 0.045, 5);
     assert_eq!(sim.neighbours().trigger, RebuildTrigger::CheckedMovers);
     sim.run(2000).unwrap();
     // the striker: the sphere nearest the bed's middle, sent across it at 3.1 m/s

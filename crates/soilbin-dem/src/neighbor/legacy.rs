@@ -114,7 +114,8 @@ pub struct NeighboursV7 {
 
 impl From<NeighboursV7> for Neighbours {
     fn from(o: NeighboursV7) -> Self {
-        Neighbours {
+        // layout 6's lists and rule, in the order the run began with
+        let v6 = NeighboursV6 {
             skin: o.skin,
             gap_pair: o.gap_pair,
             gap_wall: o.gap_wall,
@@ -123,9 +124,10 @@ impl From<NeighboursV7> for Neighbours {
             x_ref: o.x_ref,
             rebuilds: o.rebuilds,
             cell_size: o.cell_size,
+        };
+        Neighbours {
             grid_order: o.grid_order,
-            trigger: RebuildTrigger::HalfSkin,
-            ..Neighbours::default()
+            ..v6.into()
         }
     }
 }
