@@ -98,36 +98,20 @@ impl From<NeighboursV6> for Neighbours {
     }
 }
 
-/// The neighbour lists of layout 7 (today's, before the rebuild rule was saved).
+/// The neighbour lists of layout 7: layout 6's fields, then the grid's axis order (the codec writes
+/// a struct's fields in order, with nothing between, so the nested struct reads the same bytes).
 #[derive(Debug, Clone, Deserialize)]
 pub struct NeighboursV7 {
-    skin: f64,
-    gap_pair: f64,
-    gap_wall: f64,
-    pairs: PairList,
-    walls: WallContactList,
-    x_ref: Vec<DVec3>,
-    rebuilds: u64,
-    cell_size: f64,
+    lists: NeighboursV6,
     grid_order: GridOrder,
 }
 
 impl From<NeighboursV7> for Neighbours {
     fn from(o: NeighboursV7) -> Self {
         // layout 6's lists and rule, in the order the run began with
-        let v6 = NeighboursV6 {
-            skin: o.skin,
-            gap_pair: o.gap_pair,
-            gap_wall: o.gap_wall,
-            pairs: o.pairs,
-            walls: o.walls,
-            x_ref: o.x_ref,
-            rebuilds: o.rebuilds,
-            cell_size: o.cell_size,
-        };
         Neighbours {
             grid_order: o.grid_order,
-            ..v6.into()
+            ..o.lists.into()
         }
     }
 }
