@@ -5,7 +5,9 @@
 //!
 //! `cargo bench --bench reference_bed -- [--bed 5k|45k] [--data DIR] [--settle-steps N] [--steps N]
 //! [--model coh|nocoh] [--rolling Standard|RelativeSpin|StandardNoLimiter|Epsd] [--threads 1|2]
-//! [--settled FILE] [--repeat N]` (`Epsd` with a damping ratio of 0.3, as `benches/cross-code/pour.sh`)
+//! [--settled FILE] [--repeat N] [--kernel Auto,Scalar,Portable]` (`Epsd` with a damping ratio of 0.3, as
+//! `benches/cross-code/pour.sh`; `--kernel` lists the pair kernels to time, alternated within each
+//! repeat, Auto alone by default)
 //! With `--data DIR`, DIR/bed5k.data and DIR/bed45k.data from `benches/peers/make_bed.py` are read (the peers'
 //! exact lattice); otherwise soilbin draws the same lattice with its own generator.
 
@@ -17,6 +19,9 @@ use bed::arg;
 use soilbin_dem::*;
 use std::io::Write;
 use std::time::Instant;
+
+/// The fastest repeat of a case: wall s, steal %, CPU s, the simulation, rebuilds.
+type Best = (f64, f64, f64, Simulation, u64);
 
 fn main() {
     let only = arg("--bed");
@@ -36,6 +41,16 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1)
         .max(1);
+    let kernels: Vec<PairKernel> = arg("--kernel")
+        .unwrap_or_else(|| "Auto".into())
+        .split(',')
+        .map(|k| match k {
+            "Auto" => PairKernel::Auto,
+            "Scalar" => PairKernel::Scalar,
+            "Portable" => PairKernel::Portable,
+            other => panic!("--kernel {other}: expected Auto, Scalar or Portable"),
+        })
+        .collect();
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
         "machine: {} logical CPUs, load average {}",
@@ -50,8 +65,8 @@ fn main() {
         .append(true)
         .open("target/bench/reference_bed.jsonl")
         .expect("open jsonl");
-    println!("| bed | N | model | rolling | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % | steal % | cpu s |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| bed | N | model | rolling | kernel | threads | steps | wall s | particle-steps/s | contacts/particle | bytes/particle | rebuilds | pair % | wall % | gather % | drift % | rebuild % | steal % | cpu s |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, lx, ly, timed) in bed::BEDS {
         if only.as_deref().is_some_and(|o| o != name) {
             continue;
@@ -123,10 +138,11 @@ fn main() {
                     .num_threads(threads)
                     .build()
                     .expect("pool");
-                let mut best: Option<(f64, f64, f64, Simulation, u64)> = None;
-                for _ in 0..repeat {
+                let mut best: Vec<Option<Best>> = kernels.iter().map(|_| None).collect();
+                for (ki, &kernel) in (0..repeat).flat_map(|_| kernels.iter().enumerate()) {
                     let (wall, steal, cpu, sim, rebuilds) = pool.install(|| {
                         let mut sim = settled.clone();
+                        sim.set_pair_kernel(kernel);
                         sim.set_materials(bed::materials(gamma).0)
                             .expect("materials");
                         sim.set_law(ContactLaw {
@@ -137,30 +153,33 @@ fn main() {
                         let t = bed::timed_run(&mut sim, steps);
                         (t.wall, t.steal, t.cpu, sim, t.rebuilds)
                     });
-                    if best.as_ref().is_none_or(|b| wall < b.0) {
-                        best = Some((wall, steal, cpu, sim, rebuilds));
+                    if best[ki].as_ref().is_none_or(|b| wall < b.0) {
+                        best[ki] = Some((wall, steal, cpu, sim, rebuilds));
                     }
                 }
-                let Some((wall, steal, cpu, sim, rebuilds)) = best else {
-                    continue;
-                };
-                let st = sim.stage_times();
-                let tot = st.total().as_secs_f64().max(1e-12);
-                let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / tot;
-                let rate = n as f64 * steps as f64 / wall;
-                let cpp = 2.0 * sim.contact_count() as f64 / n as f64;
-                let bpp = sim.bytes_per_particle();
-                println!(
-                    "| {name} | {n} | {model} | {roll} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {steal:.0} | {cpu:.2} |",
+                for (kernel, best) in kernels.iter().zip(best) {
+                    let Some((wall, steal, cpu, sim, rebuilds)) = best else {
+                        continue;
+                    };
+                    let kernel = format!("{kernel:?}");
+                    let st = sim.stage_times();
+                    let tot = st.total().as_secs_f64().max(1e-12);
+                    let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / tot;
+                    let rate = n as f64 * steps as f64 / wall;
+                    let cpp = 2.0 * sim.contact_count() as f64 / n as f64;
+                    let bpp = sim.bytes_per_particle();
+                    println!(
+                    "| {name} | {n} | {model} | {roll} | {kernel} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {steal:.0} | {cpu:.2} |",
                     pct(st.pair_forces), pct(st.wall_forces), pct(st.gather_kick), pct(st.kick_drift), pct(st.rebuild)
                 );
-                writeln!(
+                    writeln!(
                     jsonl,
-                    "{{\"code\":\"soilbin\",\"bed\":\"{name}\",\"n\":{n},\"model\":\"{model}\",\"rolling\":\"{roll}\",\"threads\":{threads},\"steps\":{steps},\"wall_s\":{wall},\"psteps_per_s\":{rate},\"contacts_per_particle\":{cpp},\"bytes_per_particle\":{bpp},\"rebuilds\":{rebuilds},\"steal_percent\":{},\"repeat\":{repeat},\"load\":\"{}\"}}",
+                    "{{\"code\":\"soilbin\",\"bed\":\"{name}\",\"n\":{n},\"model\":\"{model}\",\"rolling\":\"{roll}\",\"kernel\":\"{kernel}\",\"threads\":{threads},\"steps\":{steps},\"wall_s\":{wall},\"psteps_per_s\":{rate},\"contacts_per_particle\":{cpp},\"bytes_per_particle\":{bpp},\"rebuilds\":{rebuilds},\"steal_percent\":{},\"repeat\":{repeat},\"load\":\"{}\"}}",
                     if steal.is_finite() { format!("{steal:.1}") } else { "null".into() },
                     load.trim()
                 )
                 .ok();
+                }
             }
         }
     }

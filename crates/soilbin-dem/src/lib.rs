@@ -50,8 +50,8 @@ pub mod timestep;
 pub mod wall;
 
 pub use contact::{
-    ContactHistory, ContactLaw, FrictionCap, JkrLifecycle, NormalModel, RollingModel, SlipSpring,
-    TangentialModel,
+    ContactHistory, ContactLaw, FrictionCap, JkrLifecycle, NormalModel, PairKernel, RollingModel,
+    SlipSpring, TangentialModel,
 };
 pub use contact::{PairParams, PairTable};
 pub use error::{DemError, DemResult, Instability, InstabilityCause, ParameterError};

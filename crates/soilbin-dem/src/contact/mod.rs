@@ -15,8 +15,10 @@
 //! limit. Particle–particle and particle–wall contacts use the same function; a wall is a body of
 //! infinite radius and mass (R* = R_i, m* = m_i, ℓ_j = 0).
 
+pub(crate) mod batch;
 pub mod hertz;
 pub mod jkr;
+pub(crate) mod lanes;
 pub mod params;
 pub mod rolling;
 pub mod tangential;
@@ -49,6 +51,21 @@ pub struct TangentialModel {
     /// Scale the spring by a/a_prev when the contact radius shrinks (LAMMPS `mindlin_rescale`),
     /// which removes the energy the "total" spring creates on unloading. Off by default (EDEM parity).
     pub rescale_on_unloading: bool,
+}
+
+/// Which implementation evaluates the particle pairs' contact law ([`batch`]). Every choice gives
+/// the same bits: the batched law runs the scalar law's operations, lane by lane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum PairKernel {
+    /// Four contacts at a time, in AVX2 registers where the CPU has them (detected at run time),
+    /// else as [`PairKernel::Portable`]; pair by pair for laws the batch does not cover
+    /// (relative-spin or EPSD rolling, the tensile clamp).
+    #[default]
+    Auto,
+    /// Four contacts at a time in plain arrays, on any CPU (where the law allows, as `Auto`).
+    Portable,
+    /// [`evaluate`] pair by pair.
+    Scalar,
 }
 
 /// The complete contact law of a model; the per-pair numbers live in [`PairParams`].
@@ -133,17 +150,7 @@ fn normal_elastic(
             friction_load: None,
         }),
         NormalModel::Jkr(j) => {
-            let alive = if delta > 0.0 {
-                true
-            } else {
-                let k = law.jkr_lifecycle.break_overlap_over_l();
-                if law.jkr_lifecycle.is_hysteretic() {
-                    h.jkr_root > 0.0 && jkr::within_reach(delta, r, j.l3_per_radius, k, false)
-                } else {
-                    jkr::within_reach(delta, r, j.l3_per_radius, k, true)
-                }
-            };
-            if !alive {
+            if !jkr_alive(law, j, delta, r, h.jkr_root) {
                 return None;
             }
             // √a: Newton from last step's root, or the closed form for a new contact
@@ -168,6 +175,37 @@ fn normal_elastic(
                 friction_load: Some(load),
             })
         }
+    }
+}
+
+/// Whether a JKR pair at overlap `delta` holds a contact this step under the law's lifecycle
+/// (`jkr_root` > 0: it held one last step).
+#[inline(always)]
+fn jkr_alive(law: &ContactLaw, j: &JkrConstants, delta: f64, r: f64, jkr_root: f64) -> bool {
+    if delta > 0.0 {
+        return true;
+    }
+    let k = law.jkr_lifecycle.break_overlap_over_l();
+    if law.jkr_lifecycle.is_hysteretic() {
+        jkr_root > 0.0 && jkr::within_reach(delta, r, j.l3_per_radius, k, false)
+    } else {
+        jkr::within_reach(delta, r, j.l3_per_radius, k, true)
+    }
+}
+
+/// Whether [`evaluate`] finds a contact (the same test it makes first): Hertz while the pair
+/// overlaps, JKR by its lifecycle.
+#[inline(always)]
+pub(crate) fn holds_contact(
+    law: &ContactLaw,
+    p: &PairParams,
+    delta: f64,
+    r: f64,
+    jkr_root: f64,
+) -> bool {
+    match &p.normal {
+        NormalModel::Hertz => delta > 0.0,
+        NormalModel::Jkr(j) => jkr_alive(law, j, delta, r, jkr_root),
     }
 }
 

@@ -3,8 +3,8 @@
 //! the initial forces evaluated.
 
 use super::{Model, Simulation, StageTimes};
-use crate::contact::ContactLaw;
 use crate::contact::PairTable;
+use crate::contact::{ContactLaw, PairKernel};
 use crate::error::{DemError, DemResult};
 use crate::factory::{Factory, FactoryState};
 use crate::material::{effective_youngs, MaterialSet};
@@ -253,6 +253,7 @@ impl SimulationBuilder {
             time: 0.0,
             steps: 0,
             times: StageTimes::default(),
+            pair_kernel: PairKernel::Auto,
         };
         sim.move_walls(0.0, 0.0);
         if self_insert {

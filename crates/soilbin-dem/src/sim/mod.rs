@@ -13,8 +13,8 @@ pub use diagnostics::Diagnostics;
 pub use legacy::{LegacySimState, SimStateV6, SimStateV7};
 pub use state::{SimState, WallState};
 
-use crate::contact::ContactLaw;
 use crate::contact::PairTable;
+use crate::contact::{ContactLaw, PairKernel};
 use crate::error::{DemError, DemResult, Instability, InstabilityCause};
 use crate::factory::{Factory, FactoryState};
 use crate::material::MaterialSet;
@@ -88,9 +88,20 @@ pub struct Simulation {
     time: f64,
     steps: u64,
     times: StageTimes,
+    /// How the pair law is evaluated (the same bits whichever).
+    pair_kernel: PairKernel,
 }
 
 impl Simulation {
+    /// How the particle pairs' law is evaluated ([`PairKernel::Auto`] unless set).
+    pub fn pair_kernel(&self) -> PairKernel {
+        self.pair_kernel
+    }
+    /// Chooses how the particle pairs' law is evaluated; every kernel gives the same bits, so a run
+    /// may change it at any step (tests and benches compare them).
+    pub fn set_pair_kernel(&mut self, kernel: PairKernel) {
+        self.pair_kernel = kernel;
+    }
     /// The immutable model.
     pub fn model(&self) -> &Model {
         &self.model
@@ -428,7 +439,7 @@ impl Simulation {
             history_dt,
         };
         let t0 = Instant::now();
-        let pair_peak = step::pair_forces(ctx, &self.particles, &mut self.nb);
+        let pair_peak = step::pair_forces(ctx, &self.particles, &mut self.nb, self.pair_kernel);
         let t1 = Instant::now();
         let wall_peak = step::wall_forces(ctx, &self.particles, &self.walls, &mut self.nb);
         let t2 = Instant::now();

@@ -1,11 +1,43 @@
 //! Stage 3a, the pair forces, row by row.
 
 use super::*;
+use crate::contact::batch::{self, ContactBatch};
+#[cfg(target_arch = "x86_64")]
+use crate::contact::lanes::Avx;
+use crate::contact::lanes::{Lanes, Portable, W};
+use crate::contact::{holds_contact, PairKernel};
+
+/// How a block of rows is evaluated: the [`PairKernel`] resolved against the law and the CPU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Path {
+    Scalar,
+    Portable,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Path {
+    fn choose(kernel: PairKernel, law: &crate::contact::ContactLaw) -> Path {
+        if kernel == PairKernel::Scalar || !batch::supports(law) {
+            return Path::Scalar;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if kernel == PairKernel::Auto && std::arch::is_x86_feature_detected!("avx2") {
+            return Path::Avx2;
+        }
+        Path::Portable
+    }
+}
 
 /// Stage 3a: every particle pair once, row by row (a row is the pairs whose first particle is i).
 /// The first particle's share is summed over its row in pair order into `row_total[i]`; the second
 /// particle's share is written per pair for the gather. Returns the largest δ / min(R_i, R_j).
-pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours) -> OverlapPeak {
+pub(crate) fn pair_forces(
+    ctx: ForceContext,
+    p: &Particles,
+    nb: &mut Neighbours,
+    kernel: PairKernel,
+) -> OverlapPeak {
     let n = p.len();
     let pl = &mut nb.pairs;
     pl.row_total.resize(n, RowTotal::default());
@@ -25,8 +57,13 @@ pub(crate) fn pair_forces(ctx: ForceContext, p: &Particles, nb: &mut Neighbours)
         out: &mut pl.out[..],
         total: &mut pl.row_total[..],
     };
-    over_row_blocks(0, n, &pl.row_start, block, &|r0, r1, b| {
-        rows.block(r0, r1, b)
+    let path = Path::choose(kernel, ctx.law);
+    over_row_blocks(0, n, &pl.row_start, block, &|r0, r1, b| match path {
+        Path::Scalar => rows.block(r0, r1, b),
+        Path::Portable => rows.block_lanes::<Portable>(r0, r1, b),
+        // SAFETY: `Path::choose` found AVX2 on this CPU.
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx2 => unsafe { rows.block_avx2(r0, r1, b) },
     })
 }
 
@@ -184,5 +221,124 @@ impl PairRows<'_> {
             };
         }
         acc
+    }
+}
+
+/// The lane indices a batch's contacts came from: (pair offset in the block, row offset).
+type Slots = [(usize, usize); W];
+
+impl PairRows<'_> {
+    /// [`PairRows::block_lanes`] with AVX2 lanes, compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn block_avx2(&self, r0: usize, r1: usize, b: PairBlock) -> OverlapPeak {
+        self.block_lanes::<Avx>(r0, r1, b)
+    }
+
+    /// One block of rows `r0..r1`, the contacts' law four at a time ([`ContactBatch`]): the same
+    /// bits as [`PairRows::block`]. The geometry and the contact test run pair by pair as there;
+    /// a contact goes into the next lane, and a full batch is evaluated and its results written
+    /// back lane by lane, so each row's total is still summed in pair order. Only for laws that
+    /// [`batch::supports`] (no EPSD springs).
+    #[inline(always)]
+    fn block_lanes<L: Lanes>(&self, r0: usize, r1: usize, mut b: PairBlock) -> OverlapPeak {
+        let (p, ctx) = (self.p, self.ctx);
+        let base = self.row_start[r0] as usize;
+        let mut peak = OverlapPeak::NONE;
+        b.total.fill(RowTotal::default());
+        let mut batch = ContactBatch::default();
+        let mut slots: Slots = [(0, 0); W];
+        for i in r0..r1 {
+            let (xi, ri, vi, wi) = (
+                p.position[i],
+                p.radius[i],
+                p.velocity[i],
+                p.angular_velocity[i],
+            );
+            let (inv_mi, inv_ii, mat_i) = (p.inv_mass[i], p.inv_inertia[i], p.material[i]);
+            let (q0, q1) = (
+                self.row_start[i] as usize - base,
+                self.row_start[i + 1] as usize - base,
+            );
+            for q in q0..q1 {
+                let j = self.second[base + q] as usize;
+                let d = xi - p.position[j];
+                let rj = p.radius[j];
+                let rsum = ri + rj;
+                let r2 = d.length_squared();
+                let reach = rsum + self.gap;
+                if r2 >= reach * reach {
+                    if b.history[q].in_contact() {
+                        b.history[q] = PairHistory::default();
+                        b.out[q] = PairOutput::default();
+                    }
+                    continue;
+                }
+                let dist = r2.sqrt();
+                let inv = 1.0 / (dist * rsum);
+                let n = d * (rsum * inv);
+                let delta = rsum - dist;
+                let r_min = ri.min(rj);
+                if delta > peak.relative * r_min {
+                    peak = OverlapPeak {
+                        relative: delta / r_min,
+                        index: base + q,
+                    };
+                }
+                let r_eff = ri * rj * dist * inv;
+                let params = ctx.table.get(mat_i, p.material[j]);
+                if !holds_contact(ctx.law, params, delta, r_eff, b.history[q].jkr_root) {
+                    b.history[q] = PairHistory::default();
+                    b.out[q] = PairOutput::default();
+                    continue;
+                }
+                let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+                let wj = p.angular_velocity[j];
+                let input = ContactInput {
+                    normal: n,
+                    overlap: delta,
+                    r_eff,
+                    m_eff: 1.0 / (inv_mi + p.inv_mass[j]),
+                    lever_i: li,
+                    lever_j: lj,
+                    v_rel: (vi - p.velocity[j]) - (li * wi + lj * wj).cross(n),
+                    omega_rel: wi - wj,
+                    inv_inertia_sum: inv_ii + p.inv_inertia[j],
+                    dt: ctx.dt,
+                    history_dt: ctx.history_dt,
+                };
+                slots[batch.len] = (q, i - r0);
+                batch.push(&input, params, &b.history[q]);
+                if batch.is_full() {
+                    self.flush::<L>(&mut batch, &slots, &mut b);
+                }
+            }
+        }
+        if batch.len > 0 {
+            self.flush::<L>(&mut batch, &slots, &mut b);
+        }
+        peak
+    }
+
+    /// Evaluates the batch and writes each lane's history, pair output and row share, in lane
+    /// (that is, pair) order; empties the batch.
+    #[inline(always)]
+    fn flush<L: Lanes>(&self, batch: &mut ContactBatch, slots: &Slots, b: &mut PairBlock) {
+        batch.evaluate::<L>(self.ctx.law, self.ctx.history_dt);
+        let v3 = |a: &[[f64; W]; 3], l: usize| DVec3::new(a[0][l], a[1][l], a[2][l]);
+        for (l, &(q, row)) in slots.iter().enumerate().take(batch.len) {
+            b.history[q] = batch.history(l);
+            let force = v3(&batch.force, l);
+            let total = &mut b.total[row];
+            total.force += force;
+            total.torque += v3(&batch.torque_i, l);
+            total.rolling += batch.rolling_i[l];
+            b.out[q] = PairOutput {
+                force,
+                torque_j: v3(&batch.torque_j, l),
+                rolling_j: batch.rolling_j[l],
+            };
+        }
+        batch.len = 0;
     }
 }

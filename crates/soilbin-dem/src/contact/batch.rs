@@ -1,0 +1,399 @@
+//! The contact law four contacts at a time ([`super::lanes`]), for the particle pairs.
+//!
+//! [`evaluate`](super::evaluate) is a chain of dependent operations — a square root, the JKR
+//! root's divisions and the test that waits on each, another square root for the dashpots, the
+//! Coulomb cap's — and one contact's chain is longer than the processor can look ahead, so the
+//! scalar law waits on its own latencies. [`ContactBatch::evaluate`] runs four contacts' chains
+//! side by side in the lanes of one register, operation for operation as `evaluate` does them, with
+//! every branch a select: each lane ends in the bits `evaluate` gives that contact.
+//!
+//! It covers the laws whose rolling resistance is Standard (with or without its limiter) or absent,
+//! every JKR lifecycle, friction cap and tangential option, without the tensile clamp
+//! ([`supports`]); the others run `evaluate` pair by pair. Whether a pair holds a contact is
+//! decided before it enters a batch ([`super::holds_contact`]), and a new or lost JKR root (no
+//! warm start, or the Newton steps fail) is found by the scalar closed form, lane by lane.
+
+use super::lanes::{Lanes, W};
+use super::{jkr, ContactInput, ContactLaw, FrictionCap, NormalModel, PairParams};
+use crate::contact::rolling::RollingModel;
+use crate::contact::tangential::SlipSpring;
+use crate::neighbor::PairHistory;
+
+/// True when [`ContactBatch::evaluate`] computes this law (see the module docs).
+pub(crate) fn supports(law: &ContactLaw) -> bool {
+    matches!(
+        law.rolling,
+        RollingModel::Standard | RollingModel::StandardNoLimiter
+    ) && !law.tensile_clamp
+}
+
+/// Up to [`W`] contacts' inputs, lane by lane; after [`ContactBatch::evaluate`], their results.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ContactBatch {
+    /// Lanes filled.
+    pub len: usize,
+    n: [[f64; W]; 3],
+    delta: [f64; W],
+    r_eff: [f64; W],
+    m_eff: [f64; W],
+    lever_i: [f64; W],
+    lever_j: [f64; W],
+    v: [[f64; W]; 3],
+    spring: [[f64; W]; 3],
+    h_radius: [f64; W],
+    jkr_root: [f64; W],
+    e_star: [f64; W],
+    g_star: [f64; W],
+    normal_damping: [f64; W],
+    tangential_damping: [f64; W],
+    friction: [f64; W],
+    rolling_friction: [f64; W],
+    /// 1 for a JKR pair, 0 for Hertz.
+    jkr: [f64; W],
+    surface_energy: [f64; W],
+    sqrt_c: [f64; W],
+    adhesion: [f64; W],
+    /// Results: force on i, torques on i and j, Standard rolling limits on i and j.
+    pub force: [[f64; W]; 3],
+    pub torque_i: [[f64; W]; 3],
+    pub torque_j: [[f64; W]; 3],
+    pub rolling_i: [f64; W],
+    pub rolling_j: [f64; W],
+}
+
+impl ContactBatch {
+    /// True when every lane is filled.
+    #[inline(always)]
+    pub fn is_full(&self) -> bool {
+        self.len == W
+    }
+
+    /// Puts a contact (one that [`super::holds_contact`] accepted) into the next lane.
+    #[inline(always)]
+    pub fn push(&mut self, c: &ContactInput, p: &PairParams, h: &PairHistory) {
+        let l = self.len;
+        for (a, x) in [
+            (&mut self.n, c.normal),
+            (&mut self.v, c.v_rel),
+            (&mut self.spring, h.spring),
+        ] {
+            a[0][l] = x.x;
+            a[1][l] = x.y;
+            a[2][l] = x.z;
+        }
+        self.delta[l] = c.overlap;
+        self.r_eff[l] = c.r_eff;
+        self.m_eff[l] = c.m_eff;
+        self.lever_i[l] = c.lever_i;
+        self.lever_j[l] = c.lever_j;
+        self.h_radius[l] = h.radius;
+        self.jkr_root[l] = h.jkr_root;
+        self.e_star[l] = p.e_star;
+        self.g_star[l] = p.g_star;
+        self.normal_damping[l] = p.normal_damping_per_root;
+        self.tangential_damping[l] = p.tangential_damping_per_root;
+        self.friction[l] = p.friction;
+        self.rolling_friction[l] = p.rolling_friction;
+        let (jkr, gamma, sqrt_c, adhesion) = match p.normal {
+            NormalModel::Jkr(j) => (1.0, j.surface_energy, j.sqrt_c, j.adhesion),
+            NormalModel::Hertz => (0.0, 0.0, 0.0, 0.0),
+        };
+        self.jkr[l] = jkr;
+        self.surface_energy[l] = gamma;
+        self.sqrt_c[l] = sqrt_c;
+        self.adhesion[l] = adhesion;
+        self.len += 1;
+    }
+
+    /// Lane `l`'s new history (tangential spring, Hertz radius, JKR root).
+    #[inline(always)]
+    pub fn history(&self, l: usize) -> PairHistory {
+        PairHistory {
+            spring: glam::DVec3::new(self.spring[0][l], self.spring[1][l], self.spring[2][l]),
+            radius: self.h_radius[l],
+            jkr_root: self.jkr_root[l],
+        }
+    }
+
+    /// Evaluates every filled lane as [`super::evaluate`] would (the lanes past `len` repeat lane 0
+    /// and are ignored), leaving the results and new histories in place of the inputs.
+    #[inline(always)]
+    pub fn evaluate<L: Lanes>(&mut self, law: &ContactLaw, dt: f64) {
+        for l in self.len..W {
+            self.copy_lane(0, l);
+        }
+        let s = self.roots::<L>();
+        self.forces::<L>(law, dt, s);
+    }
+
+    fn copy_lane(&mut self, from: usize, to: usize) {
+        for a in [&mut self.n, &mut self.v, &mut self.spring] {
+            for c in a.iter_mut() {
+                c[to] = c[from];
+            }
+        }
+        for a in [
+            &mut self.delta,
+            &mut self.r_eff,
+            &mut self.m_eff,
+            &mut self.lever_i,
+            &mut self.lever_j,
+            &mut self.h_radius,
+            &mut self.jkr_root,
+            &mut self.e_star,
+            &mut self.g_star,
+            &mut self.normal_damping,
+            &mut self.tangential_damping,
+            &mut self.friction,
+            &mut self.rolling_friction,
+            &mut self.jkr,
+            &mut self.surface_energy,
+            &mut self.sqrt_c,
+            &mut self.adhesion,
+        ] {
+            a[to] = a[from];
+        }
+    }
+
+    /// √a of each JKR lane: [`jkr::contact_root_from`]'s Newton–Chebyshev steps in the lanes with
+    /// a root from last step, the closed form [`jkr::contact_radius`] in the others.
+    #[inline(always)]
+    fn roots<L: Lanes>(&self) -> [f64; W] {
+        let zero = L::splat(0.0);
+        let jkr = L::load(&self.jkr).gt(zero);
+        let s_prev = L::load(&self.jkr_root);
+        let (delta, r) = (L::load(&self.delta), L::load(&self.r_eff));
+        let k = L::splat(2.0) * L::load(&self.sqrt_c) * r;
+        let dr = delta * r;
+        let mut s = s_prev;
+        let mut active = jkr & s_prev.gt(zero);
+        let mut solved = !jkr & jkr;
+        for _ in 0..jkr::ROOT_ITERATIONS {
+            if !L::any(active) {
+                break;
+            }
+            let s2 = s * s;
+            let s3 = s2 * s;
+            let slope = L::splat(4.0) * s3 - k;
+            // a NaN or non-positive slope ends the lane's warm start (compares false)
+            let good = active & slope.gt(zero);
+            let inv = L::splat(1.0) / slope;
+            let u = (s3 * s - k * s - dr) * inv;
+            let cu = L::splat(6.0) * s2 * inv * u;
+            let small = cu.abs().le(L::splat(0.1));
+            let next = L::select(small, s - u * (L::splat(1.0) + cu), s - u);
+            s = L::select(good, next, s);
+            let tail = L::splat(2.0) * cu * cu * u.abs();
+            let converged = good & small & tail.le(L::splat(1e-16) * s);
+            solved = solved | converged;
+            active = good & !converged;
+        }
+        let mut out = [0.0; W];
+        s.store(&mut out);
+        let (jkr, solved) = (L::bools(jkr), L::bools(solved));
+        for l in 0..W {
+            if jkr[l] && !solved[l] {
+                out[l] = jkr::contact_radius(
+                    self.delta[l],
+                    self.r_eff[l],
+                    self.surface_energy[l],
+                    self.e_star[l],
+                )
+                .sqrt();
+            }
+        }
+        out
+    }
+
+    /// The law's stages 1–5 on every lane, given the JKR roots `s` (see [`super::evaluate`]).
+    #[inline(always)]
+    fn forces<L: Lanes>(&mut self, law: &ContactLaw, dt: f64, s: [f64; W]) {
+        let zero = L::splat(0.0);
+        let (delta, r, e) = (
+            L::load(&self.delta),
+            L::load(&self.r_eff),
+            L::load(&self.e_star),
+        );
+        let (n, v) = (V3::<L>::load(&self.n), V3::<L>::load(&self.v));
+        let jkr = L::load(&self.jkr).gt(zero);
+        let s_prev = L::load(&self.jkr_root);
+
+        // 1. normal elastic: Hertz radius; JKR forces on the root, or Hertz
+        let radius = L::select(delta.gt(zero), (r * delta).sqrt(), zero);
+        let s = L::load(&s);
+        let a = s * s;
+        let sqrt_c = L::load(&self.sqrt_c);
+        let repulsive = L::splat(4.0 / 3.0) * e * a * (L::splat(2.0) * sqrt_c * s + delta);
+        let f_jkr = repulsive - L::load(&self.adhesion) * a * s;
+        let load_jkr = match law.friction_cap {
+            FrictionCap::Repulsive => repulsive,
+            FrictionCap::PullOffShifted => {
+                let gamma = L::load(&self.surface_energy);
+                (f_jkr + L::splat(6.0 * std::f64::consts::PI) * gamma * r).abs()
+            }
+        };
+        let f_hertz = L::splat(4.0 / 3.0) * e * radius * delta;
+        let f_elastic = L::select(jkr, f_jkr, f_hertz);
+        let jkr_root = L::select(jkr, s, s_prev);
+
+        // 2. normal damping; 3. friction load
+        let v_n = v.dot(n);
+        let root_am = (radius * L::load(&self.m_eff)).sqrt();
+        let f_n = f_elastic - L::load(&self.normal_damping) * root_am * v_n;
+        let load = L::select(jkr, load_jkr, f_n.abs());
+
+        // 4. tangential spring, rotated into the plane, with the Coulomb cap
+        let h_radius = L::load(&self.h_radius);
+        let mut xi = V3::<L>::load(&self.spring);
+        if law.tangential.rescale_on_unloading {
+            let shrinks = radius.lt(h_radius) & h_radius.gt(zero);
+            xi = V3::select(shrinks, xi.scale(radius / h_radius), xi);
+        }
+        let s_t = L::splat(8.0) * L::load(&self.g_star) * radius;
+        let v_t = v - n.scale(v_n);
+        let hn = xi.dot(n);
+        let proj = xi - n.scale(hn);
+        let p2 = proj.dot(proj);
+        let rotated = V3::select(
+            p2.gt(zero),
+            proj.scale((xi.dot(xi) / p2).sqrt()),
+            V3::splat(zero),
+        );
+        let xi = V3::select(hn.eq(zero), xi, rotated) + v_t.scale(L::splat(dt));
+        let damping = L::load(&self.tangential_damping) * root_am;
+        let f = xi.scale(-s_t) - v_t.scale(damping);
+        let f2 = f.dot(f);
+        let limit = L::load(&self.friction) * load;
+        let over = f2.gt(limit * limit);
+        let slides = over & limit.gt(zero) & f2.gt(zero);
+        let capped = f.scale(limit / f2.sqrt());
+        let stored = match law.tangential.slip_spring {
+            SlipSpring::Elastic => (-capped).div(s_t),
+            SlipSpring::WithDamping => (-(capped + v_t.scale(damping))).div(s_t),
+        };
+        // sliding: the capped force; over the cap with no load: nothing; not touching: nothing
+        let kept = (!over | slides) & radius.gt(zero);
+        let f_t = V3::select(kept, V3::select(slides, capped, f), V3::splat(zero));
+        let xi = V3::select(kept, V3::select(slides, stored, xi), V3::splat(zero));
+
+        // the force, and the tangential force's torques
+        let arm = n.cross(f_t);
+        let (li, lj) = (L::load(&self.lever_i), L::load(&self.lever_j));
+        (n.scale(f_n) + f_t).store(&mut self.force);
+        arm.scale(-li).store(&mut self.torque_i);
+        arm.scale(-lj).store(&mut self.torque_j);
+        xi.store(&mut self.spring);
+        radius.store(&mut self.h_radius);
+        jkr_root.store(&mut self.jkr_root);
+
+        // 5. Standard rolling: the limits, where the pair has rolling friction
+        let mu_r = L::load(&self.rolling_friction);
+        let rolls = mu_r.gt(zero);
+        L::select(rolls, mu_r * load * li, zero).store(&mut self.rolling_i);
+        L::select(rolls, mu_r * load * lj, zero).store(&mut self.rolling_j);
+    }
+}
+
+/// A 3-vector of lanes, with glam's `DVec3` operations in glam's order (component by component;
+/// `dot` summed x, y, z; `cross` as `DVec3::cross`), so each lane gets `DVec3`'s bits.
+#[derive(Clone, Copy)]
+struct V3<L> {
+    x: L,
+    y: L,
+    z: L,
+}
+
+impl<L: Lanes> V3<L> {
+    #[inline(always)]
+    fn load(a: &[[f64; W]; 3]) -> Self {
+        V3 {
+            x: L::load(&a[0]),
+            y: L::load(&a[1]),
+            z: L::load(&a[2]),
+        }
+    }
+    #[inline(always)]
+    fn store(self, a: &mut [[f64; W]; 3]) {
+        self.x.store(&mut a[0]);
+        self.y.store(&mut a[1]);
+        self.z.store(&mut a[2]);
+    }
+    #[inline(always)]
+    fn splat(v: L) -> Self {
+        V3 { x: v, y: v, z: v }
+    }
+    /// `v * self` (f64 × DVec3).
+    #[inline(always)]
+    fn scale(self, v: L) -> Self {
+        V3 {
+            x: v * self.x,
+            y: v * self.y,
+            z: v * self.z,
+        }
+    }
+    /// `self / v` (DVec3 / f64).
+    #[inline(always)]
+    fn div(self, v: L) -> Self {
+        V3 {
+            x: self.x / v,
+            y: self.y / v,
+            z: self.z / v,
+        }
+    }
+    #[inline(always)]
+    fn dot(self, o: Self) -> L {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    #[inline(always)]
+    fn cross(self, o: Self) -> Self {
+        V3 {
+            x: self.y * o.z - o.y * self.z,
+            y: self.z * o.x - o.z * self.x,
+            z: self.x * o.y - o.x * self.y,
+        }
+    }
+    #[inline(always)]
+    fn select(m: L::Mask, a: Self, b: Self) -> Self {
+        V3 {
+            x: L::select(m, a.x, b.x),
+            y: L::select(m, a.y, b.y),
+            z: L::select(m, a.z, b.z),
+        }
+    }
+}
+
+impl<L: Lanes> std::ops::Add for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+
+impl<L: Lanes> std::ops::Sub for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        V3 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+}
+
+impl<L: Lanes> std::ops::Neg for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        V3 {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+        }
+    }
+}
