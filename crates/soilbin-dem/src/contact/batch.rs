@@ -13,8 +13,8 @@
 //! decided before it enters a batch ([`super::holds_contact`]), and a new or lost JKR root (no
 //! warm start, or the Newton steps fail) is found by the scalar closed form, lane by lane.
 
-use super::lanes::{Lanes, W};
-use super::{jkr, ContactInput, ContactLaw, FrictionCap, NormalModel, PairParams};
+use super::lanes::{Lanes, V3, W};
+use super::{jkr, ContactLaw, FrictionCap, NormalModel, PairParams};
 use crate::contact::rolling::RollingModel;
 use crate::contact::tangential::SlipSpring;
 use crate::neighbor::PairHistory;
@@ -27,11 +27,9 @@ pub(crate) fn supports(law: &ContactLaw) -> bool {
     ) && !law.tensile_clamp
 }
 
-/// Up to [`W`] contacts' inputs, lane by lane; after [`ContactBatch::evaluate`], their results.
+/// [`W`] contacts' inputs, lane by lane; after [`ContactBatch::evaluate`], their results.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct ContactBatch {
-    /// Lanes filled.
-    pub len: usize,
     n: [[f64; W]; 3],
     delta: [f64; W],
     r_eff: [f64; W],
@@ -61,31 +59,24 @@ pub(crate) struct ContactBatch {
     pub rolling_j: [f64; W],
 }
 
-impl ContactBatch {
-    /// True when every lane is filled.
-    #[inline(always)]
-    pub fn is_full(&self) -> bool {
-        self.len == W
-    }
+/// The geometry and kinematics of four contacts (the lanes of [`super::ContactInput`]'s fields).
+pub(crate) struct LaneGeometry<L> {
+    pub normal: V3<L>,
+    pub overlap: L,
+    pub r_eff: L,
+    pub m_eff: L,
+    pub lever_i: L,
+    pub lever_j: L,
+    pub v_rel: V3<L>,
+}
 
-    /// Puts a contact (one that [`super::holds_contact`] accepted) into the next lane.
+impl ContactBatch {
+    /// Lane `l`'s pair parameters and history (a contact that [`super::holds_contact`] accepted).
     #[inline(always)]
-    pub fn push(&mut self, c: &ContactInput, p: &PairParams, h: &PairHistory) {
-        let l = self.len;
-        for (a, x) in [
-            (&mut self.n, c.normal),
-            (&mut self.v, c.v_rel),
-            (&mut self.spring, h.spring),
-        ] {
-            a[0][l] = x.x;
-            a[1][l] = x.y;
-            a[2][l] = x.z;
-        }
-        self.delta[l] = c.overlap;
-        self.r_eff[l] = c.r_eff;
-        self.m_eff[l] = c.m_eff;
-        self.lever_i[l] = c.lever_i;
-        self.lever_j[l] = c.lever_j;
+    pub fn set_pair(&mut self, l: usize, p: &PairParams, h: &PairHistory) {
+        self.spring[0][l] = h.spring.x;
+        self.spring[1][l] = h.spring.y;
+        self.spring[2][l] = h.spring.z;
         self.h_radius[l] = h.radius;
         self.jkr_root[l] = h.jkr_root;
         self.e_star[l] = p.e_star;
@@ -102,7 +93,18 @@ impl ContactBatch {
         self.surface_energy[l] = gamma;
         self.sqrt_c[l] = sqrt_c;
         self.adhesion[l] = adhesion;
-        self.len += 1;
+    }
+
+    /// Every lane's geometry and kinematics.
+    #[inline(always)]
+    pub fn set_geometry<L: Lanes>(&mut self, g: &LaneGeometry<L>) {
+        g.normal.store(&mut self.n);
+        g.overlap.store(&mut self.delta);
+        g.r_eff.store(&mut self.r_eff);
+        g.m_eff.store(&mut self.m_eff);
+        g.lever_i.store(&mut self.lever_i);
+        g.lever_j.store(&mut self.lever_j);
+        g.v_rel.store(&mut self.v);
     }
 
     /// Lane `l`'s new history (tangential spring, Hertz radius, JKR root).
@@ -115,52 +117,29 @@ impl ContactBatch {
         }
     }
 
-    /// Evaluates every filled lane as [`super::evaluate`] would (the lanes past `len` repeat lane 0
-    /// and are ignored), leaving the results and new histories in place of the inputs.
+    /// Evaluates the lanes as [`super::evaluate`] would, leaving the results and new histories in
+    /// place of the inputs; a lane whose `contact` is false computes nothing of use and must be
+    /// ignored (its root is not solved).
     #[inline(always)]
-    pub fn evaluate<L: Lanes>(&mut self, law: &ContactLaw, dt: f64) {
-        for l in self.len..W {
-            self.copy_lane(0, l);
-        }
-        let s = self.roots::<L>();
+    pub fn evaluate<L: Lanes>(&mut self, law: &ContactLaw, dt: f64, contact: [bool; W]) {
+        let s = self.roots::<L>(contact);
         self.forces::<L>(law, dt, s);
-    }
-
-    fn copy_lane(&mut self, from: usize, to: usize) {
-        for a in [&mut self.n, &mut self.v, &mut self.spring] {
-            for c in a.iter_mut() {
-                c[to] = c[from];
-            }
-        }
-        for a in [
-            &mut self.delta,
-            &mut self.r_eff,
-            &mut self.m_eff,
-            &mut self.lever_i,
-            &mut self.lever_j,
-            &mut self.h_radius,
-            &mut self.jkr_root,
-            &mut self.e_star,
-            &mut self.g_star,
-            &mut self.normal_damping,
-            &mut self.tangential_damping,
-            &mut self.friction,
-            &mut self.rolling_friction,
-            &mut self.jkr,
-            &mut self.surface_energy,
-            &mut self.sqrt_c,
-            &mut self.adhesion,
-        ] {
-            a[to] = a[from];
-        }
     }
 
     /// √a of each JKR lane: [`jkr::contact_root_from`]'s Newton–Chebyshev steps in the lanes with
     /// a root from last step, the closed form [`jkr::contact_radius`] in the others.
     #[inline(always)]
-    fn roots<L: Lanes>(&self) -> [f64; W] {
+    fn roots<L: Lanes>(&self, contact: [bool; W]) -> [f64; W] {
         let zero = L::splat(0.0);
-        let jkr = L::load(&self.jkr).gt(zero);
+        let one = |c: bool| if c { 1.0 } else { 0.0 };
+        let on = L::load(&[
+            one(contact[0]),
+            one(contact[1]),
+            one(contact[2]),
+            one(contact[3]),
+        ]);
+        let on = on.gt(zero);
+        let jkr = L::load(&self.jkr).gt(zero) & on;
         let s_prev = L::load(&self.jkr_root);
         let (delta, r) = (L::load(&self.delta), L::load(&self.r_eff));
         let k = L::splat(2.0) * L::load(&self.sqrt_c) * r;
@@ -291,109 +270,5 @@ impl ContactBatch {
         let rolls = mu_r.gt(zero);
         L::select(rolls, mu_r * load * li, zero).store(&mut self.rolling_i);
         L::select(rolls, mu_r * load * lj, zero).store(&mut self.rolling_j);
-    }
-}
-
-/// A 3-vector of lanes, with glam's `DVec3` operations in glam's order (component by component;
-/// `dot` summed x, y, z; `cross` as `DVec3::cross`), so each lane gets `DVec3`'s bits.
-#[derive(Clone, Copy)]
-struct V3<L> {
-    x: L,
-    y: L,
-    z: L,
-}
-
-impl<L: Lanes> V3<L> {
-    #[inline(always)]
-    fn load(a: &[[f64; W]; 3]) -> Self {
-        V3 {
-            x: L::load(&a[0]),
-            y: L::load(&a[1]),
-            z: L::load(&a[2]),
-        }
-    }
-    #[inline(always)]
-    fn store(self, a: &mut [[f64; W]; 3]) {
-        self.x.store(&mut a[0]);
-        self.y.store(&mut a[1]);
-        self.z.store(&mut a[2]);
-    }
-    #[inline(always)]
-    fn splat(v: L) -> Self {
-        V3 { x: v, y: v, z: v }
-    }
-    /// `v * self` (f64 × DVec3).
-    #[inline(always)]
-    fn scale(self, v: L) -> Self {
-        V3 {
-            x: v * self.x,
-            y: v * self.y,
-            z: v * self.z,
-        }
-    }
-    /// `self / v` (DVec3 / f64).
-    #[inline(always)]
-    fn div(self, v: L) -> Self {
-        V3 {
-            x: self.x / v,
-            y: self.y / v,
-            z: self.z / v,
-        }
-    }
-    #[inline(always)]
-    fn dot(self, o: Self) -> L {
-        self.x * o.x + self.y * o.y + self.z * o.z
-    }
-    #[inline(always)]
-    fn cross(self, o: Self) -> Self {
-        V3 {
-            x: self.y * o.z - o.y * self.z,
-            y: self.z * o.x - o.z * self.x,
-            z: self.x * o.y - o.x * self.y,
-        }
-    }
-    #[inline(always)]
-    fn select(m: L::Mask, a: Self, b: Self) -> Self {
-        V3 {
-            x: L::select(m, a.x, b.x),
-            y: L::select(m, a.y, b.y),
-            z: L::select(m, a.z, b.z),
-        }
-    }
-}
-
-impl<L: Lanes> std::ops::Add for V3<L> {
-    type Output = Self;
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        V3 {
-            x: self.x + o.x,
-            y: self.y + o.y,
-            z: self.z + o.z,
-        }
-    }
-}
-
-impl<L: Lanes> std::ops::Sub for V3<L> {
-    type Output = Self;
-    #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        V3 {
-            x: self.x - o.x,
-            y: self.y - o.y,
-            z: self.z - o.z,
-        }
-    }
-}
-
-impl<L: Lanes> std::ops::Neg for V3<L> {
-    type Output = Self;
-    #[inline(always)]
-    fn neg(self) -> Self {
-        V3 {
-            x: -self.x,
-            y: -self.y,
-            z: -self.z,
-        }
     }
 }

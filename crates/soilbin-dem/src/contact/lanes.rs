@@ -46,6 +46,8 @@ pub(crate) trait Lanes:
     fn lt(self, o: Self) -> Self::Mask;
     /// self ≤ o.
     fn le(self, o: Self) -> Self::Mask;
+    /// self ≥ o.
+    fn ge(self, o: Self) -> Self::Mask;
     /// self == o.
     fn eq(self, o: Self) -> Self::Mask;
     /// `a` where the mask holds, else `b`.
@@ -54,6 +56,126 @@ pub(crate) trait Lanes:
     fn any(m: Self::Mask) -> bool;
     /// The mask, lane by lane.
     fn bools(m: Self::Mask) -> [bool; W];
+}
+
+/// A 3-vector of lanes, with glam's `DVec3` operations in glam's order (component by component;
+/// `dot` summed x, y, z; `cross` as `DVec3::cross`), so each lane gets `DVec3`'s bits.
+#[derive(Clone, Copy)]
+pub(crate) struct V3<L> {
+    pub x: L,
+    pub y: L,
+    pub z: L,
+}
+
+impl<L: Lanes> V3<L> {
+    /// Lane l from `a[idx[l]]` (four loads into one register).
+    #[inline(always)]
+    pub fn gather(a: &[glam::DVec3], idx: &[usize; W]) -> Self {
+        let (p, q, r, s) = (a[idx[0]], a[idx[1]], a[idx[2]], a[idx[3]]);
+        V3 {
+            x: L::load(&[p.x, q.x, r.x, s.x]),
+            y: L::load(&[p.y, q.y, r.y, s.y]),
+            z: L::load(&[p.z, q.z, r.z, s.z]),
+        }
+    }
+    #[inline(always)]
+    pub fn load(a: &[[f64; W]; 3]) -> Self {
+        V3 {
+            x: L::load(&a[0]),
+            y: L::load(&a[1]),
+            z: L::load(&a[2]),
+        }
+    }
+    #[inline(always)]
+    pub fn store(self, a: &mut [[f64; W]; 3]) {
+        self.x.store(&mut a[0]);
+        self.y.store(&mut a[1]);
+        self.z.store(&mut a[2]);
+    }
+    #[inline(always)]
+    pub fn splat(v: L) -> Self {
+        V3 { x: v, y: v, z: v }
+    }
+    /// `v * self` (f64 × DVec3).
+    #[inline(always)]
+    pub fn scale(self, v: L) -> Self {
+        V3 {
+            x: v * self.x,
+            y: v * self.y,
+            z: v * self.z,
+        }
+    }
+    /// `self / v` (DVec3 / f64).
+    #[inline(always)]
+    pub fn div(self, v: L) -> Self {
+        V3 {
+            x: self.x / v,
+            y: self.y / v,
+            z: self.z / v,
+        }
+    }
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> L {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> Self {
+        V3 {
+            x: self.y * o.z - o.y * self.z,
+            y: self.z * o.x - o.z * self.x,
+            z: self.x * o.y - o.x * self.y,
+        }
+    }
+    #[inline(always)]
+    pub fn select(m: L::Mask, a: Self, b: Self) -> Self {
+        V3 {
+            x: L::select(m, a.x, b.x),
+            y: L::select(m, a.y, b.y),
+            z: L::select(m, a.z, b.z),
+        }
+    }
+}
+
+impl<L: Lanes> std::ops::Add for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V3 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+
+impl<L: Lanes> std::ops::Sub for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        V3 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+}
+
+impl<L: Lanes> std::ops::Neg for V3<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        V3 {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+        }
+    }
+}
+
+/// Lane l from `a[idx[l]]`.
+#[inline(always)]
+pub(crate) fn gather<L: Lanes>(a: &[f64], idx: &[usize; W]) -> L {
+    L::load(&[a[idx[0]], a[idx[1]], a[idx[2]], a[idx[3]]])
 }
 
 /// Four lanes in an array: every CPU.
@@ -145,6 +267,10 @@ impl Lanes for Portable {
     #[inline(always)]
     fn le(self, o: Self) -> PortableMask {
         PortableMask(std::array::from_fn(|l| self.0[l] <= o.0[l]))
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> PortableMask {
+        PortableMask(std::array::from_fn(|l| self.0[l] >= o.0[l]))
     }
     #[inline(always)]
     fn eq(self, o: Self) -> PortableMask {
@@ -269,6 +395,11 @@ mod avx {
             AvxMask(unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0) })
         }
         #[inline(always)]
+        fn ge(self, o: Self) -> AvxMask {
+            // SAFETY: as `gt`.
+            AvxMask(unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>(self.0, o.0) })
+        }
+        #[inline(always)]
         fn eq(self, o: Self) -> AvxMask {
             // SAFETY: as `gt`.
             AvxMask(unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0) })
@@ -336,6 +467,7 @@ mod tests {
         m(x.gt(y), |p, q| p > q);
         m(x.lt(y), |p, q| p < q);
         m(x.le(y), |p, q| p <= q);
+        m(x.ge(y), |p, q| p >= q);
         m(x.eq(y), |p, q| p == q);
         // NaN is neither greater nor not-NaN: the mask algebra keeps it apart
         m(!x.gt(y) & y.le(y), |p, q| {

@@ -1,10 +1,10 @@
 //! Stage 3a, the pair forces, row by row.
 
 use super::*;
-use crate::contact::batch::{self, ContactBatch};
+use crate::contact::batch::{self, ContactBatch, LaneGeometry};
 #[cfg(target_arch = "x86_64")]
 use crate::contact::lanes::Avx;
-use crate::contact::lanes::{Lanes, Portable, W};
+use crate::contact::lanes::{gather, Lanes, Portable, V3, W};
 use crate::contact::{holds_contact, PairKernel};
 
 /// How a block of rows is evaluated: the [`PairKernel`] resolved against the law and the CPU.
@@ -224,8 +224,9 @@ impl PairRows<'_> {
     }
 }
 
-/// The lane indices a batch's contacts came from: (pair offset in the block, row offset).
-type Slots = [(usize, usize); W];
+/// Four candidate pairs: (pair offset in the block, first particle); the lanes past the count
+/// repeat the first.
+type Candidates = [(usize, usize); W];
 
 impl PairRows<'_> {
     /// [`PairRows::block_lanes`] with AVX2 lanes, compiled for AVX2.
@@ -235,110 +236,141 @@ impl PairRows<'_> {
         self.block_lanes::<Avx>(r0, r1, b)
     }
 
-    /// One block of rows `r0..r1`, the contacts' law four at a time ([`ContactBatch`]): the same
-    /// bits as [`PairRows::block`]. The geometry and the contact test run pair by pair as there;
-    /// a contact goes into the next lane, and a full batch is evaluated and its results written
-    /// back lane by lane, so each row's total is still summed in pair order. Only for laws that
-    /// [`batch::supports`] (no EPSD springs).
+    /// One block of rows `r0..r1`, four candidate pairs at a time: the same bits as
+    /// [`PairRows::block`]. The candidates are taken in pair order; their geometry and kinematics
+    /// are computed in lanes, the contact test and the overlap peak lane by lane in pair order,
+    /// then the law ([`ContactBatch`]) in lanes, and the results written back lane by lane, so each
+    /// row's total is still summed in pair order. Only for laws that [`batch::supports`] (no EPSD
+    /// springs).
     #[inline(always)]
     fn block_lanes<L: Lanes>(&self, r0: usize, r1: usize, mut b: PairBlock) -> OverlapPeak {
-        let (p, ctx) = (self.p, self.ctx);
         let base = self.row_start[r0] as usize;
         let mut peak = OverlapPeak::NONE;
         b.total.fill(RowTotal::default());
         let mut batch = ContactBatch::default();
-        let mut slots: Slots = [(0, 0); W];
+        let mut cand: Candidates = [(0, 0); W];
+        let mut count = 0;
         for i in r0..r1 {
-            let (xi, ri, vi, wi) = (
-                p.position[i],
-                p.radius[i],
-                p.velocity[i],
-                p.angular_velocity[i],
-            );
-            let (inv_mi, inv_ii, mat_i) = (p.inv_mass[i], p.inv_inertia[i], p.material[i]);
-            let (q0, q1) = (
-                self.row_start[i] as usize - base,
-                self.row_start[i + 1] as usize - base,
-            );
-            for q in q0..q1 {
-                let j = self.second[base + q] as usize;
-                let d = xi - p.position[j];
-                let rj = p.radius[j];
-                let rsum = ri + rj;
-                let r2 = d.length_squared();
-                let reach = rsum + self.gap;
-                if r2 >= reach * reach {
-                    if b.history[q].in_contact() {
-                        b.history[q] = PairHistory::default();
-                        b.out[q] = PairOutput::default();
-                    }
-                    continue;
-                }
-                let dist = r2.sqrt();
-                let inv = 1.0 / (dist * rsum);
-                let n = d * (rsum * inv);
-                let delta = rsum - dist;
-                let r_min = ri.min(rj);
-                if delta > peak.relative * r_min {
-                    peak = OverlapPeak {
-                        relative: delta / r_min,
-                        index: base + q,
-                    };
-                }
-                let r_eff = ri * rj * dist * inv;
-                let params = ctx.table.get(mat_i, p.material[j]);
-                if !holds_contact(ctx.law, params, delta, r_eff, b.history[q].jkr_root) {
-                    b.history[q] = PairHistory::default();
-                    b.out[q] = PairOutput::default();
-                    continue;
-                }
-                let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
-                let wj = p.angular_velocity[j];
-                let input = ContactInput {
-                    normal: n,
-                    overlap: delta,
-                    r_eff,
-                    m_eff: 1.0 / (inv_mi + p.inv_mass[j]),
-                    lever_i: li,
-                    lever_j: lj,
-                    v_rel: (vi - p.velocity[j]) - (li * wi + lj * wj).cross(n),
-                    omega_rel: wi - wj,
-                    inv_inertia_sum: inv_ii + p.inv_inertia[j],
-                    dt: ctx.dt,
-                    history_dt: ctx.history_dt,
-                };
-                slots[batch.len] = (q, i - r0);
-                batch.push(&input, params, &b.history[q]);
-                if batch.is_full() {
-                    self.flush::<L>(&mut batch, &slots, &mut b);
+            for q in self.row_start[i] as usize - base..self.row_start[i + 1] as usize - base {
+                cand[count] = (q, i);
+                count += 1;
+                if count == W {
+                    self.candidates::<L>(&cand, count, &mut batch, &mut b, &mut peak, r0);
+                    count = 0;
                 }
             }
         }
-        if batch.len > 0 {
-            self.flush::<L>(&mut batch, &slots, &mut b);
+        if count > 0 {
+            for l in count..W {
+                cand[l] = cand[0];
+            }
+            self.candidates::<L>(&cand, count, &mut batch, &mut b, &mut peak, r0);
         }
         peak
     }
 
-    /// Evaluates the batch and writes each lane's history, pair output and row share, in lane
-    /// (that is, pair) order; empties the batch.
+    /// The first `count` lanes of `cand` (see [`PairRows::block_lanes`]).
     #[inline(always)]
-    fn flush<L: Lanes>(&self, batch: &mut ContactBatch, slots: &Slots, b: &mut PairBlock) {
-        batch.evaluate::<L>(self.ctx.law, self.ctx.history_dt);
+    fn candidates<L: Lanes>(
+        &self,
+        cand: &Candidates,
+        count: usize,
+        batch: &mut ContactBatch,
+        b: &mut PairBlock,
+        peak: &mut OverlapPeak,
+        r0: usize,
+    ) {
+        let (p, ctx) = (self.p, self.ctx);
+        let base = self.row_start[r0] as usize;
+        let fi = [cand[0].1, cand[1].1, cand[2].1, cand[3].1];
+        let q = [cand[0].0, cand[1].0, cand[2].0, cand[3].0];
+        let se = |l: usize| self.second[base + q[l]] as usize;
+        let sj = [se(0), se(1), se(2), se(3)];
+        // the geometry, as `PairRows::row` computes it
+        let d = V3::<L>::gather(&p.position, &fi) - V3::gather(&p.position, &sj);
+        let (ri, rj) = (gather::<L>(&p.radius, &fi), gather::<L>(&p.radius, &sj));
+        let rsum = ri + rj;
+        let r2 = d.dot(d);
+        let reach = rsum + L::splat(self.gap);
+        let out_of_reach = L::bools(r2.ge(reach * reach));
+        let dist = r2.sqrt();
+        let inv = L::splat(1.0) / (dist * rsum);
+        let normal = d.scale(rsum * inv);
+        let overlap = rsum - dist;
+        // min of two positive radii: `f64::min`'s bits
+        let r_min = L::select(ri.lt(rj), ri, rj);
+        let r_eff = ri * rj * dist * inv;
+        let half = L::splat(0.5);
+        let (lever_i, lever_j) = (ri - half * overlap, rj - half * overlap);
+        let inv_m = gather::<L>(&p.inv_mass, &fi) + gather::<L>(&p.inv_mass, &sj);
+        let (wi, wj) = (
+            V3::<L>::gather(&p.angular_velocity, &fi),
+            V3::<L>::gather(&p.angular_velocity, &sj),
+        );
+        let v_rel = (V3::<L>::gather(&p.velocity, &fi) - V3::gather(&p.velocity, &sj))
+            - (wi.scale(lever_i) + wj.scale(lever_j)).cross(normal);
+        let g = LaneGeometry {
+            normal,
+            overlap,
+            r_eff,
+            m_eff: L::splat(1.0) / inv_m,
+            lever_i,
+            lever_j,
+            v_rel,
+        };
+        let mut lanes = [[0.0; W]; 3];
+        overlap.store(&mut lanes[0]);
+        r_min.store(&mut lanes[1]);
+        r_eff.store(&mut lanes[2]);
+        let [delta, r_min, r_eff] = lanes;
+        // the contact test and the peak, lane by lane in pair order
+        let mut contact = [false; W];
+        for l in 0..count {
+            let h = &mut b.history[q[l]];
+            if out_of_reach[l] {
+                // as `PairRows::row`: an empty history's output is already zero
+                if h.in_contact() {
+                    *h = PairHistory::default();
+                    b.out[q[l]] = PairOutput::default();
+                }
+                continue;
+            }
+            if delta[l] > peak.relative * r_min[l] {
+                *peak = OverlapPeak {
+                    relative: delta[l] / r_min[l],
+                    index: base + q[l],
+                };
+            }
+            let params = ctx.table.get(p.material[fi[l]], p.material[sj[l]]);
+            if !holds_contact(ctx.law, params, delta[l], r_eff[l], h.jkr_root) {
+                *h = PairHistory::default();
+                b.out[q[l]] = PairOutput::default();
+                continue;
+            }
+            contact[l] = true;
+            batch.set_pair(l, params, h);
+        }
+        if !contact.contains(&true) {
+            return;
+        }
+        batch.set_geometry(&g);
+        batch.evaluate::<L>(ctx.law, ctx.history_dt, contact);
         let v3 = |a: &[[f64; W]; 3], l: usize| DVec3::new(a[0][l], a[1][l], a[2][l]);
-        for (l, &(q, row)) in slots.iter().enumerate().take(batch.len) {
-            b.history[q] = batch.history(l);
+        for l in 0..count {
+            if !contact[l] {
+                continue;
+            }
+            b.history[q[l]] = batch.history(l);
             let force = v3(&batch.force, l);
-            let total = &mut b.total[row];
+            let total = &mut b.total[fi[l] - r0];
             total.force += force;
             total.torque += v3(&batch.torque_i, l);
             total.rolling += batch.rolling_i[l];
-            b.out[q] = PairOutput {
+            b.out[q[l]] = PairOutput {
                 force,
                 torque_j: v3(&batch.torque_j, l),
                 rolling_j: batch.rolling_j[l],
             };
         }
-        batch.len = 0;
     }
 }
