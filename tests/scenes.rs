@@ -760,3 +760,30 @@ fn mechanism_masses_override() {
     let msg = model(&bad).unwrap_err();
     assert!(msg.contains("masses.planet_mass"), "{msg}");
 }
+
+/// A log records its scene with each included material file's text after it
+/// (`LoadedScene::expanded`); `parse_expanded` reads that back into the scene as loaded, which the
+/// plain parser cannot (the responses of a `soilbin run` log, `soilbin.measure` in Python, read it).
+#[test]
+fn a_logged_scene_with_includes_reads_back_as_loaded() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for name in ["soil-bin-dense-calibrated.ron", "soil-bin-settle.ron"] {
+        let ls = soilbin_scene::load(&root.join("scenes").join(name)).unwrap();
+        assert!(ls.expanded.contains("// ---- included from "), "{name}");
+        let log = Path::new("trial.mcap");
+        let back =
+            soilbin_scene::parse_expanded(log, &ls.expanded).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            back == ls.scene,
+            "{name}: the scene read back differs from the one loaded"
+        );
+        assert!(!back.interactions.is_empty() && !back.materials.is_empty());
+        assert!(
+            parse(log, &ls.expanded).is_err(),
+            "{name}: the plain parser took it"
+        );
+        // a scene without includes reads back as itself
+        let plain = soilbin_scene::parse_expanded(log, &ls.text).unwrap();
+        assert!(plain.materials.is_empty() && plain.includes == ls.scene.includes);
+    }
+}

@@ -1,5 +1,6 @@
 """The examples in examples/python, run reduced: the campaign summary on a planned and run campaign,
-the soil-resistance plot on a transplanting log, GrainLearning's twin experiment."""
+the soil-resistance plot, the bed's core and the window's table on a transplanting log,
+GrainLearning's twin experiment."""
 
 import importlib.util
 import math
@@ -52,10 +53,15 @@ def test_campaign_summary(tmp_path):
     assert out.read_text().startswith("index,point,seed")
 
 
-def test_plot_of_a_transplanting_log(tmp_path):
-    # the shipped small transplanting scene restarts from the shipped small settled bed
+@pytest.fixture(scope="module")
+def small_transplanting_run():
+    """The shipped small transplanting scene, restarted from the shipped small settled bed."""
     soilbin.run(ROOT / "scenes" / "soil-bed-settle-small.ron", threads=2)
-    done = soilbin.run(ROOT / "scenes" / "transplanting-kinematic-small.ron", threads=2)
+    return soilbin.run(ROOT / "scenes" / "transplanting-kinematic-small.ron", threads=2)
+
+
+def test_plot_of_a_transplanting_log(tmp_path, small_transplanting_run):
+    done = small_transplanting_run
     log = soilbin.Log(done["log"])
     s = log.series("/soil_resistance", as_frame=False)
     assert {"carrier_angle_deg", "fx_n", "fy_n", "torque_nm"} <= set(s)
@@ -87,3 +93,22 @@ def test_grainlearning_twin_moves_toward_the_known_point():
           f"{[h['estimate'] for h in history]}, distances {[round(norm(h['estimate']), 3) for h in history]}")
     assert norm(final) < norm(prior_mean)
     assert norm(final) < 0.5 * math.sqrt(2)
+
+
+def test_bed_core_and_window_table_of_a_transplanting_run(small_transplanting_run):
+    """The bed's core: a poured bed's solid fraction, its density the particle density times it, a
+    surface inside the bin; the window table's Fx peak (numpy over the exported columns) equals the
+    engine's own Series extractor (Rust) over the same window, at an angle inside it."""
+    done = small_transplanting_run
+    bed = example("bed_core")
+    box = ((0.06, 0.03, 0.01), (0.34, 0.07, 0.03))  # the small bin, 300 x 60 mm at (0.05, 0.02)
+    r = bed.core(Path(done["log"]), box)
+    assert 0.3 < r["phi"] < 0.7 and math.isclose(r["rho"], 2650.0 * r["phi"], rel_tol=1e-9), r
+    assert 0.0 < r["surface_m"] < 0.2, r
+    t = example("window_table").table(Path(done["log"]))
+    want = soilbin.measure(done["log"], {"fx": soilbin.responses.series("/soil_resistance", "fx_n", "Max",
+                                                                     angle_deg=(200.0, 306.0))})
+    assert math.isclose(t["fx_peak_before_release"][0], want["fx"], rel_tol=1e-12), (t, want)
+    assert 200.0 <= t["fx_peak_before_release"][1] <= 306.0
+    a0, a1 = t["contact_deg"]
+    assert a0 < a1

@@ -176,7 +176,7 @@ pub fn logged_scene(log: &Path) -> Result<Scene, TrialError> {
         .get("scene")
         .and_then(|m| m.get("ron"))
         .ok_or_else(|| no("no `scene` metadata with its text".into()))?;
-    Ok(soilbin_scene::parse(log, text)?)
+    Ok(soilbin_scene::parse_expanded(log, text)?)
 }
 
 /// The responses of a finished log, its densities and gravity taken from the scene it records.

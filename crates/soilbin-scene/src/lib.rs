@@ -48,7 +48,7 @@ pub mod values;
 
 pub use build::{build, check_probes, prepare, Built, Prepared, SceneMechanism, TwoWaySetup, RPM};
 pub use error::{locate, SceneError, Seg};
-pub use load::{include_warnings, load, LoadedScene};
+pub use load::{include_warnings, load, parse_expanded, LoadedScene};
 pub use mechanism::{load_mechanism, mechanism_model, LoadedMechanism, MechanismModel};
 pub use parse::{parse, parse_as};
 pub use schema::Scene;

@@ -99,10 +99,7 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
             }
             scene.interactions.push(it.clone());
         }
-        expanded.push_str(&format!(
-            "\n// ---- included from {} ----\n",
-            file.display()
-        ));
+        expanded.push_str(&format!("{INCLUDED_FROM}{} ----\n", file.display()));
         expanded.push_str(&inc_text);
     }
     Ok(LoadedScene {
@@ -111,6 +108,29 @@ pub fn load(path: &Path) -> Result<LoadedScene, SceneError> {
         scene,
         expanded,
     })
+}
+
+/// What separates a scene's text from each included file's in [`LoadedScene::expanded`] (followed by
+/// the file's path and ` ----`).
+const INCLUDED_FROM: &str = "\n// ---- included from ";
+
+/// The scene a log records: its [`LoadedScene::expanded`] text — the scene's own, then each included
+/// material file's after a marker line — parsed back into one scene, the included materials and
+/// interactions merged into it as [`load`] merges them (no file is read). `path` names the log in
+/// errors.
+pub fn parse_expanded(path: &Path, expanded: &str) -> Result<Scene, SceneError> {
+    let mut parts = expanded.split(INCLUDED_FROM);
+    let mut scene: Scene = parse(path, parts.next().unwrap_or_default())?;
+    for part in parts {
+        // the marker's line ends with the file's path and " ----"
+        let body = part.split_once('\n').map_or("", |(_, rest)| rest);
+        let mf: MaterialsFile = parse_as(path, body)?;
+        for (name, m) in mf.materials {
+            scene.materials.entry(name).or_insert(m);
+        }
+        scene.interactions.extend(mf.interactions);
+    }
+    Ok(scene)
 }
 
 /// Warnings for the scene's included material files made by a calibration with another engine
