@@ -352,6 +352,16 @@ mod avx {
         }
     }
 
+    macro_rules! avx_cmp {
+        ($f:ident, $pred:ident) => {
+            #[inline(always)]
+            fn $f(self, o: Self) -> AvxMask {
+                // SAFETY: AVX is present (module docs).
+                AvxMask(unsafe { _mm256_cmp_pd::<$pred>(self.0, o.0) })
+            }
+        };
+    }
+
     impl Lanes for Avx {
         type Mask = AvxMask;
         #[inline(always)]
@@ -379,31 +389,12 @@ mod avx {
             // SAFETY: AVX is present (module docs).
             Avx(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
         }
-        #[inline(always)]
-        fn gt(self, o: Self) -> AvxMask {
-            // SAFETY: AVX is present. Ordered, quiet: NaN gives false, as Rust's `>`.
-            AvxMask(unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0) })
-        }
-        #[inline(always)]
-        fn lt(self, o: Self) -> AvxMask {
-            // SAFETY: as `gt`.
-            AvxMask(unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0) })
-        }
-        #[inline(always)]
-        fn le(self, o: Self) -> AvxMask {
-            // SAFETY: as `gt`.
-            AvxMask(unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0) })
-        }
-        #[inline(always)]
-        fn ge(self, o: Self) -> AvxMask {
-            // SAFETY: as `gt`.
-            AvxMask(unsafe { _mm256_cmp_pd::<_CMP_GE_OQ>(self.0, o.0) })
-        }
-        #[inline(always)]
-        fn eq(self, o: Self) -> AvxMask {
-            // SAFETY: as `gt`.
-            AvxMask(unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0) })
-        }
+        // ordered, quiet compares: NaN gives false, as Rust's `>`, `<`, `<=`, `>=`, `==`
+        avx_cmp!(gt, _CMP_GT_OQ);
+        avx_cmp!(lt, _CMP_LT_OQ);
+        avx_cmp!(le, _CMP_LE_OQ);
+        avx_cmp!(ge, _CMP_GE_OQ);
+        avx_cmp!(eq, _CMP_EQ_OQ);
         #[inline(always)]
         fn select(m: AvxMask, a: Self, b: Self) -> Self {
             // SAFETY: AVX is present; blendv takes its second operand where the mask's sign is set.
