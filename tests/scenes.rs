@@ -787,3 +787,58 @@ fn a_logged_scene_with_includes_reads_back_as_loaded() {
         assert!(plain.materials.is_empty() && plain.includes == ls.scene.includes);
     }
 }
+
+/// A calibrated material file warns a scene that includes it only when this build computes other
+/// physics: another `soilbin_dem::PHYSICS_REVISION` where the file records one (whatever the commit),
+/// else — for a file that records none — another commit.
+#[test]
+fn calibrated_files_warn_only_under_other_physics() {
+    let dir = temp_dir("made-by");
+    let shipped = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/materials/soil-calibrated.ron"),
+    )
+    .unwrap();
+    let here = soilbin_dem::PHYSICS_REVISION;
+    let line = shipped
+        .lines()
+        .find(|l| l.trim_start().starts_with("physics_revision:"))
+        .expect("the shipped calibrated soil records its physics revision");
+    let scene = r#"Scene(
+    name: "made-by",
+    seed: 1,
+    time: Time(step: Rayleigh(fraction: 0.2), end: 0.01),
+    materials: {},
+    includes: ["soil.ron"],
+    particles: [Particle(material: "soil", radius: 0.002, position: (0.0, 0.0, 0.0021))],
+    geometries: [Geometry(name: "floor", material: "steel",
+                          shape: Plane(point: (0.0, 0.0, 0.0), normal: (0.0, 0.0, 1.0)))],
+    output: Output(mcap: "out.mcap", frame_every: 1.0e-3),
+)"#;
+    let warnings = |made_by: &str| {
+        let mat = shipped
+            .replace(line, made_by)
+            .replace("1d9cddab134a", "000000000000");
+        std::fs::write(dir.join("soil.ron"), &mat).unwrap();
+        std::fs::write(dir.join("scene.ron"), scene).unwrap();
+        let ls = soilbin_scene::load(&dir.join("scene.ron")).unwrap_or_else(|e| panic!("{e}"));
+        soilbin_scene::include_warnings(&ls)
+    };
+    // the same revision at another commit: quiet
+    let same = format!("        physics_revision: Some({here}),");
+    assert!(warnings(&same).is_empty(), "{:?}", warnings(&same));
+    // another revision: warned, with both revisions named
+    let other = format!("        physics_revision: Some({}),", here + 1);
+    let w = warnings(&other);
+    assert!(
+        w.len() == 1 && w[0].contains(&format!("physics revision {}", here + 1)),
+        "{w:?}"
+    );
+    // no revision, another commit: warned as before (a build outside git knows no commit)
+    let w = warnings("");
+    if soilbin_scene::GIT_COMMIT.is_some() {
+        assert!(
+            w.len() == 1 && w[0].contains("records no physics revision"),
+            "{w:?}"
+        );
+    }
+}

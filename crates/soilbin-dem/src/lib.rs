@@ -38,6 +38,15 @@
 
 #![warn(missing_docs)]
 
+/// The physics revision: a number that changes when, and only when, a change to the engine alters
+/// the arithmetic of a law — the contact laws, the wall contacts, the integrator — and so what a
+/// run computes beyond the order of its sums. A file calibrated under one revision holds for every
+/// build of that revision, whatever its commit, in the sense its calibration was verified in: a
+/// reordered sum changes a granular run's bits as another seed does, and the calibration is a
+/// statement over seeds (docs/calibration.md). `tests/physics_revision.rs` fails when the laws'
+/// results change and this number does not.
+pub const PHYSICS_REVISION: u32 = 1;
+
 pub mod contact;
 pub mod error;
 pub mod factory;

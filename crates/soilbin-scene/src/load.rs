@@ -3,7 +3,7 @@
 
 use crate::error::{key, SceneError, Seg};
 use crate::parse::{parse, parse_as};
-use crate::schema::{MaterialsFile, Scene};
+use crate::schema::{MadeBy, MaterialsFile, Scene};
 use crate::values::{interaction, material};
 use std::path::{Path, PathBuf};
 
@@ -133,6 +133,45 @@ pub fn parse_expanded(path: &Path, expanded: &str) -> Result<Scene, SceneError> 
     Ok(scene)
 }
 
+/// The warning for a calibrated file made under other physics than this build's: another physics
+/// revision where the file records one (`soilbin_dem::PHYSICS_REVISION`), else, for files that do
+/// not, another version or commit.
+fn provenance_warning(file: &Path, m: &MadeBy) -> Option<String> {
+    let here = env!("CARGO_PKG_VERSION");
+    let commit = crate::GIT_COMMIT;
+    let made = format!(
+        "soilbin {}{}",
+        m.version,
+        m.git_commit
+            .as_ref()
+            .map(|c| format!(" ({c})"))
+            .unwrap_or_default()
+    );
+    let this = format!(
+        "soilbin {here}{}",
+        commit.map(|c| format!(" ({c})")).unwrap_or_default()
+    );
+    let revision = soilbin_dem::PHYSICS_REVISION;
+    match m.physics_revision {
+        Some(r) if r == revision => None,
+        Some(r) => Some(format!(
+            "{} was calibrated under physics revision {r} ({made}) and this build computes revision \
+             {revision} ({this}): the calibrated values may not hold",
+            file.display()
+        )),
+        None if m.version != here
+            || (commit.is_some() && m.git_commit.is_some() && m.git_commit.as_deref() != commit) =>
+        {
+            Some(format!(
+                "{} was calibrated with {made} and this is {this}, and the file records no physics \
+                 revision to tell whether their physics agree: the calibrated values may not hold",
+                file.display()
+            ))
+        }
+        None => None,
+    }
+}
+
 /// Warnings for the scene's included material files made by a calibration with another engine
 /// version or other contact-law options than this scene runs with.
 pub fn include_warnings(ls: &LoadedScene) -> Vec<String> {
@@ -146,18 +185,8 @@ pub fn include_warnings(ls: &LoadedScene) -> Vec<String> {
             continue;
         };
         let Some(m) = mf.made_by else { continue };
-        let here = env!("CARGO_PKG_VERSION");
-        let commit = crate::GIT_COMMIT;
-        if m.version != here
-            || (commit.is_some() && m.git_commit.is_some() && m.git_commit.as_deref() != commit)
-        {
-            out.push(format!(
-                "{} was calibrated with soilbin {}{} and this is soilbin {here}{}: the calibrated values may not hold",
-                file.display(),
-                m.version,
-                m.git_commit.map(|c| format!(" ({c})")).unwrap_or_default(),
-                commit.map(|c| format!(" ({c})")).unwrap_or_default()
-            ));
+        if let Some(w) = provenance_warning(&file, &m) {
+            out.push(w);
         }
         if m.contact_model != ls.scene.contact_model {
             out.push(format!(

@@ -289,6 +289,7 @@ fn material_file(
     let made_by = soilbin_scene::schema::MadeBy {
         version: env!("CARGO_PKG_VERSION").into(),
         git_commit: soilbin_scene::GIT_COMMIT.map(str::to_string),
+        physics_revision: Some(soilbin_dem::PHYSICS_REVISION),
         contact_model: t.contact_model,
         by: format!("soilbin calibrate {}", campaign.path.display()),
     };

@@ -26,6 +26,7 @@ pub fn material_file(
         made_by: Some(MadeBy {
             version: env!("CARGO_PKG_VERSION").into(),
             git_commit: soilbin_scene::GIT_COMMIT.map(str::to_string),
+            physics_revision: Some(soilbin_dem::PHYSICS_REVISION),
             contact_model: scene.contact_model,
             by: format!("soilbin campaign analyse ({})", c.name),
         }),

@@ -544,6 +544,10 @@ pub struct MadeBy {
     /// git commit, when known.
     #[serde(default)]
     pub git_commit: Option<String>,
+    /// The engine's physics revision (`soilbin_dem::PHYSICS_REVISION`), when recorded: a build of
+    /// the same revision computes the same laws, whatever its commit.
+    #[serde(default)]
+    pub physics_revision: Option<u32>,
     /// The contact-law options the trials ran with.
     #[serde(default)]
     pub contact_model: ContactModelDef,
