@@ -403,3 +403,51 @@ fn one_target_for_two_parameters_reports_the_family() {
     let curve = std::fs::read_to_string(dir.join("analysis/iso-response.csv")).unwrap();
     assert!(curve.lines().count() > 20, "{curve}");
 }
+
+/// The plan's cost estimate counts each trial's own steps: a derived end time gives trials of
+/// different lengths (the blade benchmark pulls 200 mm at four speeds), and the estimate must not
+/// take the first trial's length for all of them.
+#[test]
+fn the_estimate_counts_each_trials_own_end() {
+    let root = temp_dir("estimate");
+    std::fs::write(root.join("pour.ron"), TEMPLATE).unwrap();
+    let file = root.join("campaign.ron");
+    std::fs::write(
+        &file,
+        r#"Campaign(
+    name: "ends",
+    template: "pour.ron",
+    parameters: [Parameter(path: "interactions[soil,soil].static_friction", range: (0.3, 0.7),
+                           name: Some("mu"))],
+    derived: [Derived(path: "time.end", of: "mu", scale: 0.1, power: 1.0, offset: 0.0)],
+    design: Levels([[0.3, 0.7]]),
+    responses: {"height": BedHeight()},
+    analysis: Table,
+)"#,
+    )
+    .unwrap();
+    let dir = root.join("runs");
+    soilbin(&[
+        "campaign",
+        "plan",
+        file.to_str().unwrap(),
+        "--dir",
+        dir.to_str().unwrap(),
+    ]);
+    let f = soilbin_campaign::campaign::plan::preflight(&dir, 10).unwrap();
+    let (fewest, most) = f.steps_per_trial;
+    assert_eq!(f.total_steps, fewest + most, "{f:?}");
+    // the trials end at 0.03 and 0.07 s: 3 : 7 in steps, to a step
+    assert!(
+        (most as f64 * 3.0 / 7.0 - fewest as f64).abs() <= 1.0,
+        "{f:?}"
+    );
+    let per_step = f.probe.0 / f.probe.1 as f64 * f.threads as f64 / 3600.0;
+    assert!((f.core_hours / (per_step * f.total_steps as f64) - 1.0).abs() < 1e-9);
+    assert!(
+        f.report()
+            .contains(&format!("{fewest} to {most} steps a trial")),
+        "{}",
+        f.report()
+    );
+}

@@ -304,13 +304,16 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlanError> {
 }
 
 /// What a campaign will cost, estimated before anything runs from a short timed probe of its first
-/// trial: the probe's cost per step times the trial's steps, and the log a trial writes.
+/// trial: the probe's cost per step times each trial's own steps (trials may end at different times:
+/// a derived end time), and the log each trial writes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Preflight {
     /// Trials.
     pub trials: usize,
-    /// Steps each trial takes (from its start to its end).
-    pub steps_per_trial: u64,
+    /// The fewest and the most steps a trial takes (from its start to its end).
+    pub steps_per_trial: (u64, u64),
+    /// Steps of all the trials together.
+    pub total_steps: u64,
     /// Particles in the probe (at the trial's start).
     pub particles: usize,
     /// Wall-clock seconds of the probe and the steps it took.
@@ -329,12 +332,20 @@ pub struct Preflight {
 impl Preflight {
     /// In words: core-hours, what the probe measured, disk.
     pub fn report(&self) -> String {
+        let (fewest, most) = self.steps_per_trial;
+        let steps = if fewest == most {
+            format!("{most} steps a trial")
+        } else {
+            format!(
+                "{fewest} to {most} steps a trial, {} in all",
+                self.total_steps
+            )
+        };
         format!(
-            "{} trials, estimated {}{:.2} core-hours ({} steps a trial of {} particles; the probe took {:.2} s for {} steps on {} threads) and {:.0} MB of logs",
+            "{} trials, estimated {}{:.2} core-hours ({} particles, {steps}; the probe took {:.2} s for {} steps on {} threads) and {:.0} MB of logs",
             self.trials,
             if self.ends_early { "at most " } else { "" },
             self.core_hours,
-            self.steps_per_trial,
             self.particles,
             self.probe.0,
             self.probe.1,
@@ -355,8 +366,8 @@ pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
     let scene = setup.loaded.scene.clone();
     let sim = setup.built.sim;
     let (t0, dt, n) = (sim.time(), sim.dt(), sim.particles().len());
-    let steps_per_trial = ((scene.time.end - t0) / dt).ceil().max(0.0) as u64;
-    let steps = probe_steps.min(steps_per_trial).max(1);
+    let first_steps = ((scene.time.end - t0) / dt).ceil().max(0.0) as u64;
+    let steps = probe_steps.min(first_steps).max(1);
     let state_bytes = soilbin_log::checkpoint::encode(&Default::default(), &sim.state())
         .map(|b| b.len())
         .unwrap_or(0) as f64;
@@ -374,27 +385,41 @@ pub fn preflight(dir: &Path, probe_steps: u64) -> Result<Preflight, PlanError> {
     let _ = run.run_to_end(&mut |_| {});
     let wall = started.elapsed().as_secs_f64();
     let threads = rayon::current_num_threads();
-    let span = scene.time.end - t0;
-    let o = &scene.output;
-    let frames = span / o.frame_every;
-    let checkpoints = o.checkpoint_every.map(|c| span / c).unwrap_or(0.0) + 1.0;
-    let series = o
-        .probe_every
-        .map(|p| span / p)
-        .unwrap_or(steps_per_trial as f64);
-    let per_trial_bytes = frames * n as f64 * soilbin_log::POINT_STRIDE as f64
-        + checkpoints * state_bytes
-        + series * 160.0 * (scene.geometries.len() + 2) as f64;
-    let trials = m.trials.len();
+    // each trial's own span and output (a derived end time differs from trial to trial)
+    let (mut fewest, mut most, mut total_steps, mut log_bytes) = (u64::MAX, 0, 0, 0.0);
+    for (k, t) in m.trials.iter().enumerate() {
+        let trial = match k {
+            0 => scene.clone(),
+            _ => {
+                let file = m
+                    .trial_dir(dir, k)
+                    .ok_or(PlanError::NoTrial(k, 0))?
+                    .join("scene.ron");
+                soilbin_scene::load(&file)
+                    .map_err(|e| PlanError::Trial(t.id.clone(), Box::new(e)))?
+                    .scene
+            }
+        };
+        let span = (trial.time.end - t0).max(0.0);
+        let steps = (span / dt).ceil() as u64;
+        (fewest, most, total_steps) = (fewest.min(steps), most.max(steps), total_steps + steps);
+        let o = &trial.output;
+        let frames = span / o.frame_every;
+        let checkpoints = o.checkpoint_every.map(|c| span / c).unwrap_or(0.0) + 1.0;
+        let series = o.probe_every.map(|p| span / p).unwrap_or(steps as f64);
+        log_bytes += frames * n as f64 * soilbin_log::POINT_STRIDE as f64
+            + checkpoints * state_bytes
+            + series * 160.0 * (trial.geometries.len() + 2) as f64;
+    }
     Ok(Preflight {
-        trials,
-        steps_per_trial,
+        trials: m.trials.len(),
+        steps_per_trial: (fewest.min(most), most),
+        total_steps,
         particles: n,
         probe: (wall, steps),
         threads,
-        core_hours: wall / steps as f64 * steps_per_trial as f64 * threads as f64 * trials as f64
-            / 3600.0,
-        log_bytes: per_trial_bytes * trials as f64,
+        core_hours: wall / steps as f64 * total_steps as f64 * threads as f64 / 3600.0,
+        log_bytes,
         ends_early: scene.time.until.is_some(),
     })
 }
