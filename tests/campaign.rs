@@ -451,3 +451,66 @@ fn the_estimate_counts_each_trials_own_end() {
         f.report()
     );
 }
+
+/// A trial that restarts from a bed settled by another run (`start_from: "bed-{seed}.mcap"`) waits
+/// while that bed is not there: `status` names the missing log and its trials, `run` runs the rest
+/// and passes those by (no failure, nothing written for them), and runs them once the bed exists.
+#[test]
+fn trials_wait_for_the_bed_they_start_from() {
+    let root = temp_dir("waiting");
+    let bed = TEMPLATE.replace("end: 0.25", "end: 0.05");
+    std::fs::write(root.join("bed.ron"), &bed).unwrap();
+    let case = bed.replace("end: 0.05", "end: 0.07").replace(
+        "    output:",
+        "    start_from: Some(\"bed-{seed}.mcap\"),\n    output:",
+    );
+    std::fs::write(root.join("case.ron"), case).unwrap();
+    let file = root.join("campaign.ron");
+    std::fs::write(
+        &file,
+        r#"Campaign(
+    name: "cases",
+    template: "case.ron",
+    parameters: [Parameter(path: "interactions[soil,soil].static_friction", range: (0.3, 0.7),
+                           name: Some("mu"))],
+    design: Levels([[0.3, 0.7]]),
+    seeds: 2,
+    responses: {"height": BedHeight()},
+    analysis: Table,
+)"#,
+    )
+    .unwrap();
+    let bed1 = root.join("bed-1.mcap");
+    let b = |p: &Path| p.to_str().unwrap().to_string();
+    soilbin(&[
+        "run",
+        &b(&root.join("bed.ron")),
+        "--out",
+        &b(&bed1),
+        "--quiet",
+    ]);
+    let dir = root.join("runs");
+    soilbin(&["campaign", "plan", &b(&file), "--dir", &b(&dir)]);
+    let text = |o: std::process::Output| String::from_utf8_lossy(&o.stdout).to_string();
+    let st = text(soilbin(&["campaign", "status", &b(&dir)]));
+    assert!(
+        st.contains("2 waiting for a start_from log, 2 pending")
+            && st.contains("bed-2.mcap (run it first): trials 0001, 0003"),
+        "{st}"
+    );
+    let ran = text(soilbin(&["campaign", "run", &b(&dir), "--quiet"]));
+    assert!(
+        ran.starts_with("2 trials run now") && ran.contains("0 failed, 2 waiting"),
+        "{ran}"
+    );
+    assert!(!dir.join("trials/0001/failed.json").exists());
+    assert!(!dir.join("trials/0001/trial.mcap").exists());
+    std::fs::copy(&bed1, root.join("bed-2.mcap")).unwrap();
+    let ran = text(soilbin(&["campaign", "run", &b(&dir), "--quiet"]));
+    assert!(
+        ran.starts_with("2 trials run now (0 resumed from a checkpoint), 2 done before"),
+        "{ran}"
+    );
+    let st = text(soilbin(&["campaign", "status", &b(&dir)]));
+    assert!(st.starts_with("4 trials: 4 done"), "{st}");
+}

@@ -1,6 +1,6 @@
 //! Running a campaign directory on this machine (`jobs` trials at a time, each on its own share of
 //! the cores), and its status: what is done, running, failed, partial (a killed trial that will
-//! resume) or pending.
+//! resume), waiting (the log it restarts from is not there yet) or pending.
 
 use super::plan::Manifest;
 use super::trial::{read_result, run_trial, segments, TrialState};
@@ -23,6 +23,9 @@ pub enum Standing {
     Partial(usize),
     /// Its result file is there but unreadable: it will run again.
     Corrupt,
+    /// Not started, and it cannot start yet: the log it restarts from (`start_from`, a bed settled
+    /// by another run) is not there. A run passes it by until the log exists.
+    Waiting(PathBuf),
     /// Not started.
     Pending,
 }
@@ -44,13 +47,14 @@ impl Status {
     pub fn report(&self) -> String {
         let n = |f: &dyn Fn(&Standing) -> bool| self.count(f);
         let mut out = format!(
-            "{} trials: {} done, {} running, {} failed, {} partial (will resume), {} corrupt (will rerun), {} pending\n",
+            "{} trials: {} done, {} running, {} failed, {} partial (will resume), {} corrupt (will rerun), {} waiting for a start_from log, {} pending\n",
             self.trials.len(),
             n(&|s| *s == Standing::Done),
             n(&|s| *s == Standing::Running),
             n(&|s| matches!(s, Standing::Failed(_))),
             n(&|s| matches!(s, Standing::Partial(_))),
             n(&|s| *s == Standing::Corrupt),
+            n(&|s| matches!(s, Standing::Waiting(_))),
             n(&|s| *s == Standing::Pending),
         );
         for (id, s) in &self.trials {
@@ -65,8 +69,43 @@ impl Status {
                 _ => {}
             }
         }
+        out.push_str(&waiting_lines(self.trials.iter().filter_map(
+            |(id, s)| match s {
+                Standing::Waiting(log) => Some((id.as_str(), log.as_path())),
+                _ => None,
+            },
+        )));
         out
     }
+}
+
+/// "  waiting for LOG: trials a, b, …", one line per missing log, in the trials' order.
+fn waiting_lines<'a>(waiting: impl Iterator<Item = (&'a str, &'a Path)>) -> String {
+    let mut by_log: Vec<(&Path, Vec<&str>)> = Vec::new();
+    for (id, log) in waiting {
+        match by_log.iter_mut().find(|(l, _)| *l == log) {
+            Some((_, ids)) => ids.push(id),
+            None => by_log.push((log, vec![id])),
+        }
+    }
+    by_log
+        .iter()
+        .map(|(log, ids)| {
+            format!(
+                "  waiting for {} (run it first): trials {}\n",
+                log.display(),
+                ids.join(", ")
+            )
+        })
+        .collect()
+}
+
+/// The log a trial restarts from, when it names one that is not there. A scene that does not load
+/// is not judged here: its run reports why.
+fn missing_start(tdir: &Path) -> Option<PathBuf> {
+    let ls = soilbin_scene::load(&tdir.join("scene.ron")).ok()?;
+    let log = ls.resolve(&ls.scene.start_from_log()?);
+    (!log.exists()).then_some(log)
 }
 
 /// Whether another process holds a trial's lock.
@@ -99,7 +138,7 @@ pub fn status(dir: &Path) -> Result<Status, PlanError> {
                 Standing::Failed(why)
             } else {
                 match segments(&tdir).len() {
-                    0 => Standing::Pending,
+                    0 => missing_start(&tdir).map_or(Standing::Pending, Standing::Waiting),
                     k => Standing::Partial(k),
                 }
             };
@@ -122,19 +161,35 @@ pub struct RunSummary {
     pub busy: usize,
     /// Failed now: (trial id, why).
     pub failed: Vec<(String, String)>,
+    /// Passed by: (trial id, the start_from log that is not there yet).
+    pub waiting: Vec<(String, PathBuf)>,
 }
 
 impl RunSummary {
-    /// One line: run now, resumed, done before, busy, failed.
+    /// One line: run now, resumed, done before, busy, failed, waiting; then one line per log the
+    /// waiting trials need.
     pub fn report(&self) -> String {
-        format!(
-            "{} trials run now ({} resumed from a checkpoint), {} done before, {} held by another runner, {} failed",
+        let mut out = format!(
+            "{} trials run now ({} resumed from a checkpoint), {} done before, {} held by another runner, {} failed, {} waiting for a start_from log",
             self.ran,
             self.resumed,
             self.done_before,
             self.busy,
-            self.failed.len()
-        )
+            self.failed.len(),
+            self.waiting.len()
+        );
+        if !self.waiting.is_empty() {
+            out.push('\n');
+            out.push_str(
+                waiting_lines(
+                    self.waiting
+                        .iter()
+                        .map(|(id, l)| (id.as_str(), l.as_path())),
+                )
+                .trim_end(),
+            );
+        }
+        out
     }
 }
 
@@ -170,12 +225,20 @@ pub fn run_some(
         .iter()
         .filter(|&&k| st.trials[k].1 == Standing::Done)
         .count();
+    let waiting: Vec<(String, PathBuf)> = indices
+        .iter()
+        .filter_map(|&k| match &st.trials[k].1 {
+            Standing::Waiting(log) => Some((st.trials[k].0.clone(), log.clone())),
+            _ => None,
+        })
+        .collect();
     let todo: Vec<usize> = indices
         .iter()
         .copied()
         .filter(|&k| {
             let s = &st.trials[k].1;
-            !matches!(s, Standing::Done) && (retry_failed || !matches!(s, Standing::Failed(_)))
+            !matches!(s, Standing::Done | Standing::Waiting(_))
+                && (retry_failed || !matches!(s, Standing::Failed(_)))
         })
         .collect();
     let cores = std::thread::available_parallelism()
@@ -187,6 +250,7 @@ pub fn run_some(
     let finished = AtomicUsize::new(0);
     let summary = Mutex::new(RunSummary {
         done_before,
+        waiting,
         ..Default::default()
     });
     let first_error: Mutex<Option<PlanError>> = Mutex::new(None);

@@ -71,7 +71,10 @@ pub fn write_script_for(
         .trials
         .iter()
         .enumerate()
-        .filter(|(k, (_, s))| *s != Standing::Done && only.is_none_or(|o| o.contains(k)))
+        .filter(|(k, (_, s))| {
+            !matches!(s, Standing::Done | Standing::Waiting(_))
+                && only.is_none_or(|o| o.contains(k))
+        })
         .map(|(k, _)| k)
         .collect();
     tasks.sort_unstable();
