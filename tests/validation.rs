@@ -163,7 +163,9 @@ fn the_reduced_blade_lies_between_the_plane_and_the_crescent_wedges() {
         "bed bulk density {rho} kg/m³"
     );
     let s = soilbin_campaign::validation::strength(&soil().0, &steel().0, rho).unwrap();
-    let cases = soilbin_campaign::validation::blade_cases(&blade, 0.06, &s.soil).unwrap();
+    let cases =
+        soilbin_campaign::validation::blade_cases(&blade, 0.06, &s.soil, s.critical.as_ref())
+            .unwrap();
     assert_eq!(cases.len(), 1);
     let c = &cases[0];
     assert!(
@@ -203,6 +205,11 @@ fn the_reduced_blade_lies_between_the_plane_and_the_crescent_wedges() {
         c.log_spiral,
         c.model
     );
+    // the critical state (the ultimate envelopes, flow at constant volume) is weaker than the peak
+    let cs = s.critical.expect("both boxes have an ultimate envelope");
+    assert!(cs.friction_angle_deg < s.soil.friction_angle_deg, "{cs:?}");
+    let cs_tine = c.critical.expect("and so a critical-state tine");
+    assert!(cs_tine.draft_n < c.log_spiral.draft_n, "{cs_tine:?}");
     // and the DEM's draft within the issue's ±25 % of the curved-failure tine (its static part:
     // the soil's acceleration at 0.5 m/s is in the DEM's figure, not in the model's)
     let ratio = c.draft.mean / c.log_spiral.draft_n;

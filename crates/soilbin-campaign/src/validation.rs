@@ -79,25 +79,45 @@ pub struct Strength {
     pub soil_envelope: Envelope,
     /// The soil–steel interface's peak envelope.
     pub interface_envelope: Envelope,
+    /// The critical state a steadily ploughed soil is sheared in: the ultimate envelopes (the last
+    /// fifth of the box's travel) reduced for flow at constant volume (ψ = 0, Davis 1968:
+    /// [`Soil::non_associated`]); `None` when a campaign has no `ultimate` envelope.
+    pub critical: Option<Soil>,
+}
+
+fn envelope(dir: &Path, name: &str) -> Result<Option<Envelope>, PlanError> {
+    Ok(analyse(dir)?.envelopes.into_iter().find(|e| e.name == name))
 }
 
 fn peak(dir: &Path) -> Result<Envelope, PlanError> {
-    analyse(dir)?
-        .envelopes
-        .into_iter()
-        .find(|e| e.name == "peak")
-        .ok_or_else(|| {
-            PlanError::Log(format!(
-                "{}: no `peak` Mohr–Coulomb envelope (a MohrCoulomb analysis with enough trials)",
-                dir.display()
-            ))
-        })
+    envelope(dir, "peak")?.ok_or_else(|| {
+        PlanError::Log(format!(
+            "{}: no `peak` Mohr–Coulomb envelope (a MohrCoulomb analysis with enough trials)",
+            dir.display()
+        ))
+    })
 }
 
 /// The strength from a soil shear-box campaign and an interface campaign, at `bulk_density`.
 pub fn strength(shear: &Path, interface: &Path, bulk_density: f64) -> Result<Strength, PlanError> {
     let s = peak(shear)?;
     let i = peak(interface)?;
+    let critical = match (
+        envelope(shear, "ultimate")?,
+        envelope(interface, "ultimate")?,
+    ) {
+        (Some(su), Some(iu)) => Some(
+            Soil {
+                cohesion_pa: su.cohesion.0.max(0.0),
+                friction_angle_deg: su.angle_deg.0,
+                interface_angle_deg: iu.angle_deg.0,
+                adhesion_pa: iu.cohesion.0.max(0.0),
+                bulk_density_kg_m3: bulk_density,
+            }
+            .non_associated(0.0),
+        ),
+        _ => None,
+    };
     Ok(Strength {
         soil: Soil {
             cohesion_pa: s.cohesion.0.max(0.0),
@@ -108,6 +128,7 @@ pub fn strength(shear: &Path, interface: &Path, bulk_density: f64) -> Result<Str
         },
         soil_envelope: s,
         interface_envelope: i,
+        critical,
     })
 }
 
@@ -149,6 +170,8 @@ pub struct BladeCase {
     pub model: TineForces,
     /// The static narrow tine on the log spiral at this depth (no inertial term).
     pub log_spiral: TineForces,
+    /// The same fed the critical-state soil ([`Strength::critical`]), when there is one.
+    pub critical: Option<TineForces>,
 }
 
 /// A number of a trial's result.
@@ -179,7 +202,12 @@ type PointSamples = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// The cases of a blade campaign (parameters `tip_z` and `speed`; responses `fx`, `fz`, `surface`),
 /// the blade `width_m` wide, with the model fed `soil`.
-pub fn blade_cases(dir: &Path, width_m: f64, soil: &Soil) -> Result<Vec<BladeCase>, PlanError> {
+pub fn blade_cases(
+    dir: &Path,
+    width_m: f64,
+    soil: &Soil,
+    critical: Option<&Soil>,
+) -> Result<Vec<BladeCase>, PlanError> {
     let m = Manifest::read(dir)?;
     let col = |name: &str| {
         m.parameters.iter().position(|p| p == name).ok_or_else(|| {
@@ -222,6 +250,9 @@ pub fn blade_cases(dir: &Path, width_m: f64, soil: &Soil) -> Result<Vec<BladeCas
             let fail = |e: soilbin_soil::tine::TineError| PlanError::Log(e.to_string());
             let model = mckyes_ali(&tine, soil, v, 9.81).map_err(fail)?;
             let log_spiral = narrow_tine(&tine, soil, 9.81).map_err(fail)?;
+            let critical = critical
+                .map(|c| narrow_tine(&tine, c, 9.81).map_err(fail))
+                .transpose()?;
             Ok(BladeCase {
                 depth_m: depth,
                 speed_m_s: v,
@@ -229,6 +260,7 @@ pub fn blade_cases(dir: &Path, width_m: f64, soil: &Soil) -> Result<Vec<BladeCas
                 lift: mean(&lifts),
                 model,
                 log_spiral,
+                critical,
             })
         })
         .collect()
@@ -339,7 +371,39 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
             );
         }
     }
+    if let Some(cs) = &s.critical {
+        critical_table(&mut md, cs, cases);
+    }
     md
+}
+
+/// The DEM against the static log-spiral tine fed the critical-state soil.
+fn critical_table(md: &mut String, cs: &Soil, cases: &[BladeCase]) {
+    let _ = write!(
+        md,
+        "\nCritical state: the ultimate envelopes (the last fifth of each box's travel) reduced for \
+         flow at constant volume (ψ = 0; Davis 1968, tan φ* = sin φ) — c* = {:.3} kPa, φ* = {:.1}°, \
+         δ = {:.1}°, c_a = {:.3} kPa — on the static log-spiral tine:\n\n\
+         | depth (mm) | speed (m/s) | DEM draft (N) | log spiral, critical state (N) | DEM / it |\n\
+         |---|---|---|---|---|\n",
+        cs.cohesion_pa / 1e3,
+        cs.friction_angle_deg,
+        cs.interface_angle_deg,
+        cs.adhesion_pa / 1e3,
+    );
+    for c in cases {
+        if let Some(t) = &c.critical {
+            let _ = writeln!(
+                md,
+                "| {:.1} | {:.2} | {:.2} | {:.2} | {:.3} |",
+                c.depth_m * 1e3,
+                c.speed_m_s,
+                c.draft.mean,
+                t.draft_n,
+                c.draft.mean / t.draft_n
+            );
+        }
+    }
 }
 
 /// Draft against depth (a model curve and the DEM points per speed) and against v² (per depth),
@@ -348,6 +412,7 @@ pub fn plots(
     cases: &[BladeCase],
     width_m: f64,
     soil: &Soil,
+    critical: Option<&Soil>,
     out: &Path,
 ) -> Result<Vec<PathBuf>, PlanError> {
     let err = |e: soilbin_log::PlotError| PlanError::Log(e.to_string());
@@ -382,8 +447,8 @@ pub fn plots(
         })
         .collect();
     let mut series = series;
-    series.push(Series {
-        name: "log spiral, static".into(),
+    let spiral = |name: &str, soil: &Soil| Series {
+        name: name.into(),
         points: (1..=20)
             .map(|k| {
                 let d = d_max * k as f64 / 20.0;
@@ -396,7 +461,11 @@ pub fn plots(
                 (d * 1e3, h)
             })
             .collect(),
-    });
+    };
+    series.push(spiral("log spiral, static", soil));
+    if let Some(c) = critical {
+        series.push(spiral("log spiral, critical state", c));
+    }
     let marks: Vec<(String, f64, f64)> = cases
         .iter()
         .map(|c| (format!("{}", c.speed_m_s), c.depth_m * 1e3, c.draft.mean))
@@ -462,7 +531,7 @@ pub fn compare_blade(
     interface: &Path,
 ) -> Result<(String, Vec<PathBuf>), PlanError> {
     let s = strength(shear, interface, campaign_mean(dir, "rho")?)?;
-    let cases = blade_cases(dir, width_m, &s.soil)?;
+    let cases = blade_cases(dir, width_m, &s.soil, s.critical.as_ref())?;
     let out = dir.join("analysis");
     let io = |path: &Path| {
         let path = path.to_path_buf();
@@ -473,6 +542,6 @@ pub fn compare_blade(
     let file = out.join("blade-vs-model.md");
     std::fs::write(&file, &md).map_err(io(&file))?;
     let mut files = vec![file];
-    files.extend(plots(&cases, width_m, &s.soil, &out)?);
+    files.extend(plots(&cases, width_m, &s.soil, s.critical.as_ref(), &out)?);
     Ok((md, files))
 }
