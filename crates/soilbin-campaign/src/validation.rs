@@ -172,6 +172,8 @@ pub struct BladeCase {
     pub log_spiral: TineForces,
     /// The same fed the critical-state soil ([`Strength::critical`]), when there is one.
     pub critical: Option<TineForces>,
+    /// Wall-clock seconds a trial of this case took, mean over its seeds.
+    pub wall_s: f64,
 }
 
 /// A number of a trial's result.
@@ -197,8 +199,8 @@ pub fn campaign_mean(dir: &Path, name: &str) -> Result<f64, PlanError> {
     Ok(v.iter().sum::<f64>() / v.len() as f64)
 }
 
-/// A design point's speed and its seeds' depths, drafts and lifts.
-type PointSamples = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
+/// A design point's speed and its seeds' depths, drafts, lifts and wall times.
+type PointSamples = (f64, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// The cases of a blade campaign (parameters `tip_z` and `speed`; responses `fx`, `fz`, `surface`),
 /// the blade `width_m` wide, with the model fed `soil`.
@@ -233,14 +235,15 @@ pub fn blade_cases(
         };
         let e = points
             .entry(t.point)
-            .or_insert_with(|| (t.values[speed], vec![], vec![], vec![]));
+            .or_insert_with(|| (t.values[speed], vec![], vec![], vec![], vec![]));
         e.1.push(surface - t.values[tip]);
         e.2.push(-fx);
         e.3.push(fz);
+        e.4.push(r.wall_s);
     }
     points
         .into_values()
-        .map(|(v, depths, drafts, lifts)| {
+        .map(|(v, depths, drafts, lifts, walls)| {
             let depth = depths.iter().sum::<f64>() / depths.len() as f64;
             let tine = Tine {
                 width_m,
@@ -257,6 +260,7 @@ pub fn blade_cases(
                 depth_m: depth,
                 speed_m_s: v,
                 draft: mean(&drafts),
+                wall_s: walls.iter().sum::<f64>() / walls.len() as f64,
                 lift: mean(&lifts),
                 model,
                 log_spiral,
@@ -384,8 +388,8 @@ fn critical_table(md: &mut String, cs: &Soil, cases: &[BladeCase]) {
         "\nCritical state: the ultimate envelopes (the last fifth of each box's travel) reduced for \
          flow at constant volume (ψ = 0; Davis 1968, tan φ* = sin φ) — c* = {:.3} kPa, φ* = {:.1}°, \
          δ = {:.1}°, c_a = {:.3} kPa — on the static log-spiral tine:\n\n\
-         | depth (mm) | speed (m/s) | DEM draft (N) | log spiral, critical state (N) | DEM / it |\n\
-         |---|---|---|---|---|\n",
+         | depth (mm) | speed (m/s) | DEM draft (N) | log spiral, critical state (N) | DEM / it | trial wall time (s) |\n\
+         |---|---|---|---|---|---|\n",
         cs.cohesion_pa / 1e3,
         cs.friction_angle_deg,
         cs.interface_angle_deg,
@@ -395,12 +399,13 @@ fn critical_table(md: &mut String, cs: &Soil, cases: &[BladeCase]) {
         if let Some(t) = &c.critical {
             let _ = writeln!(
                 md,
-                "| {:.1} | {:.2} | {:.2} | {:.2} | {:.3} |",
+                "| {:.1} | {:.2} | {:.2} | {:.2} | {:.3} | {:.0} |",
                 c.depth_m * 1e3,
                 c.speed_m_s,
                 c.draft.mean,
                 t.draft_n,
-                c.draft.mean / t.draft_n
+                c.draft.mean / t.draft_n,
+                c.wall_s
             );
         }
     }
