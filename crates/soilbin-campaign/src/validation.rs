@@ -357,21 +357,26 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
     }
     md.push_str(
         "\nSpeed² coefficient k of draft = H₀ + k v² at each depth (least squares over the speeds):\n\n\
-         | depth (mm) | DEM H₀ (N) | DEM k (N s²/m²) | model H₀ (N) | model k (N s²/m²) | DEM k / model k | log spiral H₀ (N) | DEM H₀ / log spiral |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         | depth (mm) | DEM H₀ (N) | DEM k (N s²/m²) | model H₀ (N) | model k (N s²/m²) | DEM k / model k | log spiral H₀ (N) | DEM H₀ / log spiral | critical state H₀ (N) | DEM H₀ / critical |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (_, g) in by_depth(cases) {
         if let Some((h0, k)) = speed2_fit(&g) {
             let depth = g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64;
             let _ = writeln!(
                 md,
-                "| {:.1} | {h0:.2} | {k:.3} | {:.2} | {:.3} | {:.3} | {:.2} | {:.3} |",
+                "| {:.1} | {h0:.2} | {k:.3} | {:.2} | {:.3} | {:.3} | {:.2} | {:.3} | {} |",
                 depth * 1e3,
                 g[0].model.static_draft_n,
                 g[0].model.speed2_coefficient,
                 k / g[0].model.speed2_coefficient,
                 g[0].log_spiral.draft_n,
-                h0 / g[0].log_spiral.draft_n
+                h0 / g[0].log_spiral.draft_n,
+                g[0].critical.map_or("— | —".into(), |t| format!(
+                    "{:.2} | {:.3}",
+                    t.draft_n,
+                    h0 / t.draft_n
+                ))
             );
         }
     }
