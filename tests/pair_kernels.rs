@@ -72,16 +72,7 @@ fn bits(sim: &Simulation) -> Vec<[u64; 9]> {
 }
 
 fn laws() -> Vec<(&'static str, ContactLaw)> {
-    let lammps = ContactLaw {
-        jkr_lifecycle: JkrLifecycle::Lammps,
-        friction_cap: FrictionCap::PullOffShifted,
-        tangential: TangentialModel {
-            slip_spring: SlipSpring::WithDamping,
-            rescale_on_unloading: true,
-        },
-        rolling: RollingModel::StandardNoLimiter,
-        ..ContactLaw::default()
-    };
+    let lammps = lammps_options();
     let displacement = ContactLaw {
         jkr_lifecycle: JkrLifecycle::Displacement,
         ..ContactLaw::default()

@@ -44,16 +44,7 @@ impl Hash {
 }
 
 fn laws() -> Vec<ContactLaw> {
-    let lammps = ContactLaw {
-        jkr_lifecycle: JkrLifecycle::Lammps,
-        friction_cap: FrictionCap::PullOffShifted,
-        tangential: TangentialModel {
-            slip_spring: SlipSpring::WithDamping,
-            rescale_on_unloading: true,
-        },
-        rolling: RollingModel::StandardNoLimiter,
-        ..ContactLaw::default()
-    };
+    let lammps = lammps_options();
     vec![
         ContactLaw::default(),
         lammps,

@@ -218,3 +218,18 @@ pub fn report_row(report: &str, quantity: &str, source: &str) -> Vec<f64> {
         .filter_map(|c| c.trim().parse().ok())
         .collect()
 }
+
+/// LAMMPS's contact-law options as soilbin offers them: its JKR lifecycle, the pull-off-shifted
+/// Coulomb cap, the damped slip spring rescaled on unloading, Standard rolling without the limiter.
+pub fn lammps_options() -> ContactLaw {
+    ContactLaw {
+        jkr_lifecycle: JkrLifecycle::Lammps,
+        friction_cap: FrictionCap::PullOffShifted,
+        tangential: TangentialModel {
+            slip_spring: SlipSpring::WithDamping,
+            rescale_on_unloading: true,
+        },
+        rolling: RollingModel::StandardNoLimiter,
+        ..ContactLaw::default()
+    }
+}
