@@ -106,30 +106,26 @@ pub fn strength(shear: &Path, interface: &Path, bulk_density: f64) -> Result<Str
         envelope(shear, "ultimate")?,
         envelope(interface, "ultimate")?,
     ) {
-        (Some(su), Some(iu)) => Some(
-            Soil {
-                cohesion_pa: su.cohesion.0.max(0.0),
-                friction_angle_deg: su.angle_deg.0,
-                interface_angle_deg: iu.angle_deg.0,
-                adhesion_pa: iu.cohesion.0.max(0.0),
-                bulk_density_kg_m3: bulk_density,
-            }
-            .non_associated(0.0),
-        ),
+        (Some(su), Some(iu)) => Some(soil_of(&su, &iu, bulk_density).non_associated(0.0)),
         _ => None,
     };
     Ok(Strength {
-        soil: Soil {
-            cohesion_pa: s.cohesion.0.max(0.0),
-            friction_angle_deg: s.angle_deg.0,
-            interface_angle_deg: i.angle_deg.0,
-            adhesion_pa: i.cohesion.0.max(0.0),
-            bulk_density_kg_m3: bulk_density,
-        },
+        soil: soil_of(&s, &i, bulk_density),
         soil_envelope: s,
         interface_envelope: i,
         critical,
     })
+}
+
+/// The soil a soil envelope and an interface envelope describe (cohesion and adhesion clamped at 0).
+fn soil_of(soil: &Envelope, interface: &Envelope, bulk_density: f64) -> Soil {
+    Soil {
+        cohesion_pa: soil.cohesion.0.max(0.0),
+        friction_angle_deg: soil.angle_deg.0,
+        interface_angle_deg: interface.angle_deg.0,
+        adhesion_pa: interface.cohesion.0.max(0.0),
+        bulk_density_kg_m3: bulk_density,
+    }
 }
 
 /// A mean over seeds and its 95 % half-interval (NaN with one seed).
