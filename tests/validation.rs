@@ -11,7 +11,9 @@
 //! - The blade: its steady draft in the reduced bed lies between the plane-strain wedge on its width
 //!   (no side resistance: below what a narrow tine meets) and McKyes & Ali's crescents on planar
 //!   wedges (which overestimate at this soil's φ and δ, docs/validation.md), both fed the reduced
-//!   shear boxes' strength and the bed's density; the soil slides up the face (lift > 0).
+//!   shear boxes' strength and the bed's density; the soil slides up the face (lift > 0); and it
+//!   lies below Godwin & O'Dogherty's tine fed the peak envelopes (an upper-bound mechanism with
+//!   associated flow on the soil's strongest state; 43.7 N against 46.8 N here, 2026-12-24).
 //!
 //! Each campaign runs once per test binary (the blade needs both shear boxes).
 
@@ -193,6 +195,14 @@ fn the_reduced_blade_lies_between_the_plane_and_the_crescent_wedges() {
         "the soil slides up the face: lift {:?}",
         c.lift
     );
+    // Godwin & O'Dogherty fed the peak envelopes, an upper-bound mechanism with associated flow
+    // on the soil's strongest state, lies above the DEM (0.37–0.62 of it in the full-size cases)
+    assert!(
+        c.draft.mean < c.godwin.draft_n,
+        "steady draft {} N above Godwin & O'Dogherty's {:?}",
+        c.draft.mean,
+        c.godwin
+    );
     // the curved failure carries less than the plane, with and without the sides
     let spiral = soilbin_soil::log_spiral::passive_2d(&tine, &s.soil, 9.81).unwrap();
     assert!(
@@ -220,14 +230,16 @@ fn the_reduced_blade_lies_between_the_plane_and_the_crescent_wedges() {
         c.log_spiral.draft_n
     );
     eprintln!(
-        "reduced blade {:.1} mm deep at {} m/s, soil {:?}: DEM draft {:.2} N lift {:.2} N; plane {:.2} N \
-         (static {:.2}); McKyes–Ali {:.2} N (static {:.2}, lift {:.2}, r {:.0} mm); log spiral centre \
+        "reduced blade {:.1} mm deep at {} m/s, soil {:?}: DEM draft {:.2} N lift {:.2} N; Godwin–O'Dogherty \
+         {:.2} N (critical state {:?}); plane {:.2} N (static {:.2}); McKyes–Ali {:.2} N (static {:.2}, lift {:.2}, r {:.0} mm); log spiral centre \
          {:.2} N, tine {:.2} N (lift {:.2}, r {:.0} mm)",
         c.depth_m * 1e3,
         c.speed_m_s,
         s.soil,
         c.draft.mean,
         c.lift.mean,
+        c.godwin.draft_n,
+        c.godwin_critical.map(|f| f.draft_n),
         plane.draft_n,
         plane.static_draft_n,
         c.model.draft_n,

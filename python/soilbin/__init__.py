@@ -55,8 +55,8 @@ Progress = Union[None, bool, Callable[[dict], object]]
 
 def tine_forces(model: str, **inputs: float) -> dict:
     """The forces on a flat tine or blade by one of the closed-form models the DEM is validated
-    against (docs/validation.md): ``"wedge_2d"``, ``"mckyes_ali"``, ``"log_spiral"`` or
-    ``"log_spiral_tine"``.  Keyword inputs in SI units, angles in degrees: ``width_m``,
+    against (docs/validation.md): ``"wedge_2d"``, ``"mckyes_ali"``, ``"log_spiral"``,
+    ``"log_spiral_tine"`` or ``"godwin_odogherty"``.  Keyword inputs in SI units, angles in degrees: ``width_m``,
     ``depth_m``, ``friction_angle_deg``, ``interface_angle_deg``, ``bulk_density_kg_m3`` and
     optionally ``rake_deg`` (90), ``cohesion_pa``, ``adhesion_pa``, ``speed_m_s`` (0) and
     ``gravity_m_s2`` (9.81).  Returns ``draft_n``, ``lift_n``, ``static_draft_n``,

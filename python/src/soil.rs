@@ -9,7 +9,8 @@ use soilbin_campaign::validation::{Soil, Tine, TineModel};
 
 /// The forces on a flat tine by `model`: `"wedge_2d"` (the plane-strain wedge), `"mckyes_ali"`
 /// (the narrow tine with its crescents and the inertial term), `"log_spiral"` (a vertical face on a
-/// rotational log-spiral failure, static) or `"log_spiral_tine"` (the same with the crescents).
+/// rotational log-spiral failure, static), `"log_spiral_tine"` (the same with the crescents) or
+/// `"godwin_odogherty"` (Godwin & O'Dogherty's integrated narrow tine, with its inertial term).
 /// SI units, angles in degrees. Returns `draft_n`, `lift_n`, `static_draft_n`,
 /// `speed2_coefficient`, `rupture_angle_deg`, `rupture_distance_m` and the factors `n_gamma`,
 /// `n_c`, `n_q`, `n_ca`, `n_a`; an input out of range raises `ValueError` naming it.

@@ -294,6 +294,12 @@ def test_tine_models_meet_rankine_and_order_as_the_rust_tests_say():
     slow = soilbin.tine_forces("mckyes_ali", **rough, speed_m_s=1.0)
     fast = soilbin.tine_forces("mckyes_ali", **rough, speed_m_s=2.0)
     assert fast["draft_n"] - slow["draft_n"] == pytest.approx(3.0 * slow["speed2_coefficient"])
+    # Godwin & O'Dogherty: the curved centre on wider crescents (w + d(2m+1)/3 against McKyes &
+    # Ali's w + 2md/3) above the log-spiral tine, its inertia on w + 0.6 d below McKyes & Ali's
+    go = soilbin.tine_forces("godwin_odogherty", **rough, speed_m_s=1.0)
+    assert go["static_draft_n"] > tine["draft_n"]
+    assert go["speed2_coefficient"] < slow["speed2_coefficient"]
+    assert go["draft_n"] == pytest.approx(go["static_draft_n"] + go["speed2_coefficient"])
 
 
 def test_tine_models_name_a_bad_input():

@@ -1,6 +1,7 @@
 //! Closed-form soil mechanics that soilbin's DEM is validated against (docs/validation.md): the
 //! soil's Mohr–Coulomb strength as the shear box measures it ([`Soil`]) and the forces on a narrow
-//! tine or flat blade pulled through it ([`tine`]). Pure functions of numbers: no files, no engine.
+//! tine or flat blade pulled through it ([`tine`], [`log_spiral`], and the integrated model of
+//! Godwin & O'Dogherty 2007, [`godwin`]). Pure functions of numbers: no files, no engine.
 //!
 //! ```
 //! use soilbin_soil::{tine, Soil, Tine};
@@ -13,6 +14,7 @@
 //! # Ok::<(), soilbin_soil::tine::TineError>(())
 //! ```
 
+pub mod godwin;
 pub mod log_spiral;
 pub mod tine;
 

@@ -1,8 +1,13 @@
-//! The blade benchmark set beside the narrow-tine model (docs/validation.md): the soil's strength
-//! from the two shear-box campaigns, the blade campaign's steady forces grouped by case, the model
-//! (`soilbin_soil::tine::mckyes_ali`) fed with that strength and the beds' bulk density, the static
-//! narrow tine on a log-spiral failure beside it (`soilbin_soil::log_spiral::narrow_tine`), and the
-//! table and plots that compare them. Reads finished campaign directories; runs nothing.
+//! The blade benchmark set beside the narrow-tine models (docs/validation.md): the soil's strength
+//! from the two shear-box campaigns, the blade campaign's steady forces grouped by case, the
+//! integrated model of Godwin & O'Dogherty (2007, `soilbin_soil::godwin::godwin_odogherty`, with
+//! its inertial term) fed with that strength and the beds' bulk density, McKyes & Ali's narrow tine
+//! (`soilbin_soil::tine::mckyes_ali`) and the static narrow tine on a log-spiral failure
+//! (`soilbin_soil::log_spiral::narrow_tine`) beside it, and the tables and plots that compare them
+//! ([`report`]). Reads finished campaign directories; runs nothing.
+
+mod report;
+pub use report::{plots, report};
 
 use crate::calibration::fit::t975;
 use crate::campaign::analysis::analyse;
@@ -10,18 +15,17 @@ use crate::campaign::mohr::Envelope;
 use crate::campaign::plan::Manifest;
 use crate::campaign::trial::read_result;
 use crate::error::PlanError;
-use soilbin_log::plot::{plot_series, Series};
+use soilbin_soil::godwin::godwin_odogherty;
 use soilbin_soil::log_spiral::narrow_tine;
 use soilbin_soil::tine::mckyes_ali;
 pub use soilbin_soil::tine::TineError;
 pub use soilbin_soil::{Soil, Tine, TineForces};
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The closed-form tine models by name, for the faces over the library (Python): the plane-strain
-/// wedge, McKyes & Ali's narrow tine with its inertial term, and the log spiral (static) on the
-/// blade's width and with the crescents.
+/// wedge, McKyes & Ali's narrow tine with its inertial term, the log spiral (static) on the
+/// blade's width and with the crescents, and Godwin & O'Dogherty's integrated narrow tine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TineModel {
     /// `"wedge_2d"`: `soilbin_soil::tine::wedge_2d`.
@@ -32,11 +36,16 @@ pub enum TineModel {
     LogSpiral,
     /// `"log_spiral_tine"`: `soilbin_soil::log_spiral::narrow_tine`.
     LogSpiralTine,
+    /// `"godwin_odogherty"`: `soilbin_soil::godwin::godwin_odogherty`.
+    GodwinODogherty,
 }
 
 /// A tine model's name that is none of them.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("tine model {0:?}: expected \"wedge_2d\", \"mckyes_ali\", \"log_spiral\" or \"log_spiral_tine\"")]
+#[error(
+    "tine model {0:?}: expected \"wedge_2d\", \"mckyes_ali\", \"log_spiral\", \"log_spiral_tine\" \
+     or \"godwin_odogherty\""
+)]
 pub struct UnknownTineModel(pub String);
 
 impl std::str::FromStr for TineModel {
@@ -47,6 +56,7 @@ impl std::str::FromStr for TineModel {
             "mckyes_ali" => TineModel::McKyesAli,
             "log_spiral" => TineModel::LogSpiral,
             "log_spiral_tine" => TineModel::LogSpiralTine,
+            "godwin_odogherty" => TineModel::GodwinODogherty,
             other => return Err(UnknownTineModel(other.into())),
         })
     }
@@ -66,6 +76,7 @@ impl TineModel {
             TineModel::McKyesAli => mckyes_ali(t, s, speed_m_s, gravity_m_s2),
             TineModel::LogSpiral => soilbin_soil::log_spiral::passive_2d(t, s, gravity_m_s2),
             TineModel::LogSpiralTine => narrow_tine(t, s, gravity_m_s2),
+            TineModel::GodwinODogherty => godwin_odogherty(t, s, speed_m_s, gravity_m_s2),
         }
     }
 }
@@ -162,8 +173,12 @@ pub struct BladeCase {
     pub draft: Mean,
     /// Steady vertical force on the blade, upward positive (N).
     pub lift: Mean,
-    /// The model at this depth and speed.
+    /// McKyes & Ali's narrow tine with its inertial term at this depth and speed.
     pub model: TineForces,
+    /// Godwin & O'Dogherty's integrated narrow tine at this depth and speed, fed the peak soil.
+    pub godwin: TineForces,
+    /// The same fed the critical-state soil ([`Strength::critical`]), when there is one.
+    pub godwin_critical: Option<TineForces>,
     /// The static narrow tine on the log spiral at this depth (no inertial term).
     pub log_spiral: TineForces,
     /// The same fed the critical-state soil ([`Strength::critical`]), when there is one.
@@ -249,8 +264,11 @@ pub fn blade_cases(
             let fail = |e: soilbin_soil::tine::TineError| PlanError::Log(e.to_string());
             let model = mckyes_ali(&tine, soil, v, 9.81).map_err(fail)?;
             let log_spiral = narrow_tine(&tine, soil, 9.81).map_err(fail)?;
-            let critical = critical
+            let critical_spiral = critical
                 .map(|c| narrow_tine(&tine, c, 9.81).map_err(fail))
+                .transpose()?;
+            let godwin_critical = critical
+                .map(|c| godwin_odogherty(&tine, c, v, 9.81).map_err(fail))
                 .transpose()?;
             Ok(BladeCase {
                 depth_m: depth,
@@ -259,8 +277,10 @@ pub fn blade_cases(
                 wall_s: walls.iter().sum::<f64>() / walls.len() as f64,
                 lift: mean(&lifts),
                 model,
+                godwin: godwin_odogherty(&tine, soil, v, 9.81).map_err(fail)?,
+                godwin_critical,
                 log_spiral,
-                critical,
+                critical: critical_spiral,
             })
         })
         .collect()
@@ -289,7 +309,7 @@ pub fn speed2_fit(cases: &[&BladeCase]) -> Option<(f64, f64)> {
 }
 
 /// Groups cases by depth (to the millimetre), shallowest first.
-fn by_depth(cases: &[BladeCase]) -> BTreeMap<i64, Vec<&BladeCase>> {
+pub(crate) fn by_depth(cases: &[BladeCase]) -> BTreeMap<i64, Vec<&BladeCase>> {
     let mut g: BTreeMap<i64, Vec<&BladeCase>> = BTreeMap::new();
     for c in cases {
         g.entry((c.depth_m * 1e3).round() as i64)
@@ -297,233 +317,6 @@ fn by_depth(cases: &[BladeCase]) -> BTreeMap<i64, Vec<&BladeCase>> {
             .push(c);
     }
     g
-}
-
-/// The comparison as Markdown.
-pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> String {
-    let soil = &s.soil;
-    let mut md = format!(
-        "# {title}: the {:.0} mm blade against the narrow-tine model\n\n\
-         Model: McKyes & Ali (1977) with the inertial term (docs/validation.md), fed the shear boxes' \
-         peak envelopes — c = {:.3} kPa (fit {:.3} ± {:.3}), φ = {:.1}° ({:.1} to {:.1}), \
-         δ = {:.1}° ({:.1} to {:.1}), c_a = {:.3} kPa (fit {:.3} ± {:.3}) — and the beds' bulk \
-         density {:.0} kg/m³. Beside it the static narrow tine on a log-spiral failure (the same \
-         crescents on the spiral's rupture distance, no inertial term).\n\n\
-         | depth (mm) | speed (m/s) | seeds | DEM draft (N) | model draft (N) | DEM / model | DEM lift (N) | model lift (N) | β (deg) | r (mm) | log spiral, static (N) | DEM / log spiral |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        width_m * 1e3,
-        soil.cohesion_pa / 1e3,
-        s.soil_envelope.cohesion.0 / 1e3,
-        s.soil_envelope.cohesion.1 / 1e3,
-        soil.friction_angle_deg,
-        s.soil_envelope.angle_deg.1,
-        s.soil_envelope.angle_deg.2,
-        soil.interface_angle_deg,
-        s.interface_envelope.angle_deg.1,
-        s.interface_envelope.angle_deg.2,
-        soil.adhesion_pa / 1e3,
-        s.interface_envelope.cohesion.0 / 1e3,
-        s.interface_envelope.cohesion.1 / 1e3,
-        soil.bulk_density_kg_m3,
-    );
-    let pm = |m: &Mean| {
-        if m.half.is_finite() {
-            format!("{:.2} ± {:.2}", m.mean, m.half)
-        } else {
-            format!("{:.2}", m.mean)
-        }
-    };
-    for c in cases {
-        let _ = writeln!(
-            md,
-            "| {:.1} | {:.2} | {} | {} | {:.2} | {:.3} | {} | {:.2} | {:.1} | {:.0} | {:.2} | {:.3} |",
-            c.depth_m * 1e3,
-            c.speed_m_s,
-            c.draft.n,
-            pm(&c.draft),
-            c.model.draft_n,
-            c.draft.mean / c.model.draft_n,
-            pm(&c.lift),
-            c.model.lift_n,
-            c.model.rupture_angle_deg,
-            c.model.rupture_distance_m * 1e3,
-            c.log_spiral.draft_n,
-            c.draft.mean / c.log_spiral.draft_n
-        );
-    }
-    md.push_str(
-        "\nSpeed² coefficient k of draft = H₀ + k v² at each depth (least squares over the speeds):\n\n\
-         | depth (mm) | DEM H₀ (N) | DEM k (N s²/m²) | model H₀ (N) | model k (N s²/m²) | DEM k / model k | log spiral H₀ (N) | DEM H₀ / log spiral | critical state H₀ (N) | DEM H₀ / critical |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for (_, g) in by_depth(cases) {
-        if let Some((h0, k)) = speed2_fit(&g) {
-            let depth = g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64;
-            let _ = writeln!(
-                md,
-                "| {:.1} | {h0:.2} | {k:.3} | {:.2} | {:.3} | {:.3} | {:.2} | {:.3} | {} |",
-                depth * 1e3,
-                g[0].model.static_draft_n,
-                g[0].model.speed2_coefficient,
-                k / g[0].model.speed2_coefficient,
-                g[0].log_spiral.draft_n,
-                h0 / g[0].log_spiral.draft_n,
-                g[0].critical.map_or("— | —".into(), |t| format!(
-                    "{:.2} | {:.3}",
-                    t.draft_n,
-                    h0 / t.draft_n
-                ))
-            );
-        }
-    }
-    if let Some(cs) = &s.critical {
-        critical_table(&mut md, cs, cases);
-    }
-    md
-}
-
-/// The DEM against the static log-spiral tine fed the critical-state soil.
-fn critical_table(md: &mut String, cs: &Soil, cases: &[BladeCase]) {
-    let _ = write!(
-        md,
-        "\nCritical state: the ultimate envelopes (the last fifth of each box's travel) reduced for \
-         flow at constant volume (ψ = 0; Davis 1968, tan φ* = sin φ) — c* = {:.3} kPa, φ* = {:.1}°, \
-         δ = {:.1}°, c_a = {:.3} kPa — on the static log-spiral tine:\n\n\
-         | depth (mm) | speed (m/s) | DEM draft (N) | log spiral, critical state (N) | DEM / it | trial wall time (s) |\n\
-         |---|---|---|---|---|---|\n",
-        cs.cohesion_pa / 1e3,
-        cs.friction_angle_deg,
-        cs.interface_angle_deg,
-        cs.adhesion_pa / 1e3,
-    );
-    for c in cases {
-        if let Some(t) = &c.critical {
-            let _ = writeln!(
-                md,
-                "| {:.1} | {:.2} | {:.2} | {:.2} | {:.3} | {:.0} |",
-                c.depth_m * 1e3,
-                c.speed_m_s,
-                c.draft.mean,
-                t.draft_n,
-                c.draft.mean / t.draft_n,
-                c.wall_s
-            );
-        }
-    }
-}
-
-/// Draft against depth (a model curve and the DEM points per speed) and against v² (per depth),
-/// written into `out`; returns the files.
-pub fn plots(
-    cases: &[BladeCase],
-    width_m: f64,
-    soil: &Soil,
-    critical: Option<&Soil>,
-    out: &Path,
-) -> Result<Vec<PathBuf>, PlanError> {
-    let err = |e: soilbin_log::PlotError| PlanError::Log(e.to_string());
-    let model = |d: f64, v: f64| {
-        mckyes_ali(
-            &Tine {
-                width_m,
-                depth_m: d,
-                rake_deg: 90.0,
-            },
-            soil,
-            v,
-            9.81,
-        )
-        .map(|f| f.draft_n)
-        .unwrap_or(f64::NAN)
-    };
-    let mut speeds: Vec<f64> = cases.iter().map(|c| c.speed_m_s).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
-    let d_max = cases.iter().map(|c| c.depth_m).fold(0.0, f64::max) * 1.15;
-    let series: Vec<Series> = speeds
-        .iter()
-        .map(|&v| Series {
-            name: format!("model, {v} m/s"),
-            points: (1..=20)
-                .map(|k| {
-                    let d = d_max * k as f64 / 20.0;
-                    (d * 1e3, model(d, v))
-                })
-                .collect(),
-        })
-        .collect();
-    let mut series = series;
-    let spiral = |name: &str, soil: &Soil| Series {
-        name: name.into(),
-        points: (1..=20)
-            .map(|k| {
-                let d = d_max * k as f64 / 20.0;
-                let t = Tine {
-                    width_m,
-                    depth_m: d,
-                    rake_deg: 90.0,
-                };
-                let h = narrow_tine(&t, soil, 9.81).map_or(f64::NAN, |f| f.draft_n);
-                (d * 1e3, h)
-            })
-            .collect(),
-    };
-    series.push(spiral("log spiral, static", soil));
-    if let Some(c) = critical {
-        series.push(spiral("log spiral, critical state", c));
-    }
-    let marks: Vec<(String, f64, f64)> = cases
-        .iter()
-        .map(|c| (format!("{}", c.speed_m_s), c.depth_m * 1e3, c.draft.mean))
-        .collect();
-    let depth_plot = out.join("blade-draft-depth.png");
-    plot_series(
-        &series,
-        &marks,
-        ("depth (mm)", "steady draft (N)"),
-        &depth_plot,
-        "draft against depth: model curves (the log spiral static), DEM points labelled with their speed (m/s)",
-        false,
-    )
-    .map_err(err)?;
-    let v_max = speeds.last().copied().unwrap_or(1.0);
-    let groups = by_depth(cases);
-    let series: Vec<Series> = groups
-        .values()
-        .map(|g| {
-            let d = g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64;
-            Series {
-                name: format!("model, {:.0} mm", d * 1e3),
-                points: (0..=20)
-                    .map(|k| {
-                        let v = v_max * k as f64 / 20.0;
-                        (v * v, model(d, v))
-                    })
-                    .collect(),
-            }
-        })
-        .collect();
-    let marks: Vec<(String, f64, f64)> = cases
-        .iter()
-        .map(|c| {
-            (
-                format!("{:.0}", c.depth_m * 1e3),
-                c.speed_m_s.powi(2),
-                c.draft.mean,
-            )
-        })
-        .collect();
-    let speed_plot = out.join("blade-draft-speed.png");
-    plot_series(
-        &series,
-        &marks,
-        ("speed² (m²/s²)", "steady draft (N)"),
-        &speed_plot,
-        "draft against speed²: model lines, DEM points labelled with their depth (mm)",
-        false,
-    )
-    .map_err(err)?;
-    Ok(vec![depth_plot, speed_plot])
 }
 
 /// The whole comparison of a finished blade campaign `dir` (a blade `width_m` wide) with the model fed
