@@ -183,8 +183,11 @@ pub struct BladeCase {
     pub log_spiral: TineForces,
     /// The same fed the critical-state soil ([`Strength::critical`]), when there is one.
     pub critical: Option<TineForces>,
-    /// Wall-clock seconds a trial of this case took, mean over its seeds.
+    /// Wall-clock seconds a trial of this case took, mean over its seeds (of a resumed trial, its
+    /// last segment's run only: see `resumed`).
     pub wall_s: f64,
+    /// Whether a trial of this case was resumed from a checkpoint (its wall time is then partial).
+    pub resumed: bool,
 }
 
 /// A number of a trial's result.
@@ -210,8 +213,9 @@ pub fn campaign_mean(dir: &Path, name: &str) -> Result<f64, PlanError> {
     Ok(v.iter().sum::<f64>() / v.len() as f64)
 }
 
-/// A design point's speed and its seeds' depths, drafts, lifts and wall times.
-type PointSamples = (f64, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+/// A design point's speed and its seeds' depths, drafts, lifts and wall times, and whether any
+/// was resumed.
+type PointSamples = (f64, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, bool);
 
 /// The cases of a blade campaign (parameters `tip_z` and `speed`; responses `fx`, `fz`, `surface`),
 /// the blade `width_m` wide, with the model fed `soil`.
@@ -246,15 +250,16 @@ pub fn blade_cases(
         };
         let e = points
             .entry(t.point)
-            .or_insert_with(|| (t.values[speed], vec![], vec![], vec![], vec![]));
+            .or_insert_with(|| (t.values[speed], vec![], vec![], vec![], vec![], false));
         e.1.push(surface - t.values[tip]);
         e.2.push(-fx);
         e.3.push(fz);
         e.4.push(r.wall_s);
+        e.5 |= r.segments.len() > 1;
     }
     points
         .into_values()
-        .map(|(v, depths, drafts, lifts, walls)| {
+        .map(|(v, depths, drafts, lifts, walls, resumed)| {
             let depth = depths.iter().sum::<f64>() / depths.len() as f64;
             let tine = Tine {
                 width_m,
@@ -275,6 +280,7 @@ pub fn blade_cases(
                 speed_m_s: v,
                 draft: mean(&drafts),
                 wall_s: walls.iter().sum::<f64>() / walls.len() as f64,
+                resumed,
                 lift: mean(&lifts),
                 model,
                 godwin: godwin_odogherty(&tine, soil, v, 9.81).map_err(fail)?,

@@ -119,12 +119,17 @@ fn critical_tables(md: &mut String, cs: &Soil, cases: &[BladeCase]) {
             let h = c.draft.mean;
             let _ = writeln!(
                 md,
-                "| {:.1} | {:.2} | {h:.2} | {} | {} | {:.0} |",
+                "| {:.1} | {:.2} | {h:.2} | {} | {} | {:.0}{} |",
                 c.depth_m * 1e3,
                 c.speed_m_s,
                 against(h, go.draft_n),
                 against(h, ls.draft_n),
-                c.wall_s
+                c.wall_s,
+                if c.resumed {
+                    " (resumed: the last segment's)"
+                } else {
+                    ""
+                }
             );
         }
     }
