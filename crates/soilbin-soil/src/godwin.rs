@@ -96,6 +96,14 @@ mod tests {
     use crate::log_spiral::narrow_tine;
     use crate::tine::mckyes_ali;
 
+    fn vertical(width_m: f64, depth_m: f64) -> Tine {
+        Tine {
+            width_m,
+            depth_m,
+            rake_deg: 90.0,
+        }
+    }
+
     fn soil(phi: f64, delta: f64, c: f64) -> Soil {
         Soil {
             cohesion_pa: c,
@@ -112,11 +120,7 @@ mod tests {
     fn the_parts_are_the_spiral_widened_and_the_wedges_inertia() {
         let s = soil(36.3, 26.1, 100.0);
         for (w, d) in [(0.06, 0.08), (0.03, 0.06), (0.5, 0.1)] {
-            let t = Tine {
-                width_m: w,
-                depth_m: d,
-                rake_deg: 90.0,
-            };
+            let t = vertical(w, d);
             let g = godwin_odogherty(&t, &s, 1.5, 9.81).unwrap();
             let sp = passive_2d(&t, &s, 9.81).unwrap();
             let m = sp.rupture_distance_m / d;
@@ -138,11 +142,7 @@ mod tests {
     #[test]
     fn against_the_other_sides() {
         let s = soil(36.3, 26.1, 0.0);
-        let t = Tine {
-            width_m: 0.06,
-            depth_m: 0.078,
-            rake_deg: 90.0,
-        };
+        let t = vertical(0.06, 0.078);
         let g = godwin_odogherty(&t, &s, 0.0, 9.81).unwrap();
         let n = narrow_tine(&t, &s, 9.81).unwrap();
         assert!(g.static_draft_n > n.draft_n, "{g:?} {n:?}");
@@ -167,10 +167,7 @@ mod tests {
         };
         let e = godwin_odogherty(&raked, &s, 1.0, 9.81).unwrap_err();
         assert!(e.to_string().contains("rake_deg"), "{e}");
-        let t = Tine {
-            rake_deg: 90.0,
-            ..raked
-        };
+        let t = vertical(0.05, 0.1);
         let e = godwin_odogherty(&t, &s, -1.0, 9.81).unwrap_err();
         assert!(e.to_string().contains("speed_m_s"), "{e}");
     }

@@ -314,6 +314,11 @@ pub fn speed2_fit(cases: &[&BladeCase]) -> Option<(f64, f64)> {
     Some((my - k * mx, k))
 }
 
+/// The mean depth of a group of cases (m).
+pub(crate) fn mean_depth(g: &[&BladeCase]) -> f64 {
+    g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64
+}
+
 /// Groups cases by depth (to the millimetre), shallowest first.
 pub(crate) fn by_depth(cases: &[BladeCase]) -> BTreeMap<i64, Vec<&BladeCase>> {
     let mut g: BTreeMap<i64, Vec<&BladeCase>> = BTreeMap::new();

@@ -2,7 +2,7 @@
 //! O'Dogherty's tine (the model), McKyes & Ali's and the static log-spiral tine, fed the
 //! peak envelopes and then the critical state; the fits draft = H₀ + k v² beside the models'.
 
-use super::{by_depth, speed2_fit, BladeCase, Mean, Strength};
+use super::{by_depth, mean_depth, speed2_fit, BladeCase, Mean, Strength};
 use crate::error::PlanError;
 use soilbin_log::plot::{plot_series, Series};
 use soilbin_soil::godwin::godwin_odogherty;
@@ -77,7 +77,7 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
     );
     for (_, g) in by_depth(cases) {
         if let Some((h0, k)) = speed2_fit(&g) {
-            let depth = g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64;
+            let depth = mean_depth(&g);
             let (go, mk) = (&g[0].godwin, &g[0].model);
             let _ = writeln!(
                 md,
@@ -141,7 +141,7 @@ fn critical_tables(md: &mut String, cs: &Soil, cases: &[BladeCase]) {
         let (Some((h0, k)), Some((go, ls))) = (speed2_fit(&g), both(g[0])) else {
             continue;
         };
-        let depth = g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64;
+        let depth = mean_depth(&g);
         let _ = writeln!(
             md,
             "| {:.1} | {h0:.2} | {} | {k:.3} | {} | {} |",
@@ -212,7 +212,7 @@ pub fn plots(
     let mut series = vec![];
     for (name, s) in &soils {
         series.extend(by_depth(cases).values().map(|g| {
-            let d = g.iter().map(|c| c.depth_m).sum::<f64>() / g.len() as f64;
+            let d = mean_depth(g);
             Series {
                 name: format!("{name}, {:.0} mm", d * 1e3),
                 points: (0..=20)
