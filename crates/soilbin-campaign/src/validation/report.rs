@@ -95,7 +95,61 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
     if let Some(cs) = &s.critical {
         critical_tables(&mut md, cs, cases);
     }
+    acceptance(&mut md, cases);
     md
+}
+
+/// The range of `ratios` and how many lie within ±`band` (a fraction) of 1.
+fn within(ratios: &[f64], band: f64) -> String {
+    if ratios.is_empty() {
+        return "—".into();
+    }
+    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let n = ratios.iter().filter(|r| (*r - 1.0).abs() <= band).count();
+    format!(
+        "{lo:.3}–{hi:.3}, {n} of {} within ±{:.0} %",
+        ratios.len(),
+        band * 1e2
+    )
+}
+
+/// The issue's acceptance (docs/validation.md) against Godwin & O'Dogherty's tine, fed the peak
+/// and the critical state: the steady draft of every case within ±25 %, the speed² coefficient at
+/// every depth within ±30 %.
+fn acceptance(md: &mut String, cases: &[BladeCase]) {
+    md.push_str(
+        "\nAcceptance against Godwin & O'Dogherty (DEM / model: range, and how many within the band):\n\n\
+         | fed | steady draft, every case (±25 %) | quasi-static draft H₀, every depth (±25 %) | speed² coefficient k, every depth (±30 %) |\n\
+         |---|---|---|---|\n",
+    );
+    type Pick = fn(&BladeCase) -> Option<TineForces>;
+    let fed: [(&str, Pick); 2] = [
+        ("peak", |c| Some(c.godwin)),
+        ("critical state", |c| c.godwin_critical),
+    ];
+    for (name, pick) in fed {
+        let draft: Vec<f64> = cases
+            .iter()
+            .filter_map(|c| pick(c).map(|m| c.draft.mean / m.draft_n))
+            .collect();
+        let (mut h0, mut k) = (vec![], vec![]);
+        for g in by_depth(cases).values() {
+            if let (Some((dem_h0, dem_k)), Some(m)) = (speed2_fit(g), pick(g[0])) {
+                h0.push(dem_h0 / m.static_draft_n);
+                k.push(dem_k / m.speed2_coefficient);
+            }
+        }
+        if !draft.is_empty() {
+            let _ = writeln!(
+                md,
+                "| {name} | {} | {} | {} |",
+                within(&draft, 0.25),
+                within(&h0, 0.25),
+                within(&k, 0.30)
+            );
+        }
+    }
 }
 
 /// The DEM against the tines fed the critical-state soil: each case, then the fits.
@@ -246,4 +300,18 @@ pub fn plots(
     )
     .map_err(err)?;
     Ok(vec![depth_plot, speed_plot])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::within;
+
+    #[test]
+    fn the_band_counts_both_sides_and_its_edges() {
+        assert_eq!(
+            within(&[0.8, 1.0, 1.3, 0.75], 0.25),
+            "0.750–1.300, 3 of 4 within ±25 %"
+        );
+        assert_eq!(within(&[], 0.3), "—");
+    }
 }
