@@ -5,7 +5,7 @@ use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
     analysis::analyse, load_campaign_file, plan, plan::preflight, refine::verify_round, run_all,
-    run_trial, status, TrialState,
+    run_trial_until, status, TrialState,
 };
 use std::path::PathBuf;
 
@@ -140,17 +140,27 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
             retry_failed,
             quiet,
         } => run(&dir, jobs, retry_failed, quiet)?,
-        Action::Trial { dir, index } => match run_trial(&dir, index).map_err(CliError::failed)? {
-            TrialState::Done(_) => println!("trial {index}: done before"),
-            TrialState::Busy => println!("trial {index}: another runner holds it"),
-            TrialState::Ran { resumed, .. } => match resumed {
-                Some(k) => println!("trial {index}: done (resumed from log segment {k})"),
-                None => println!("trial {index}: done"),
-            },
-            TrialState::Failed(why) => {
-                return Err(CliError::Failed(format!("error: trial {index}: {why}")))
+        Action::Trial { dir, index } => {
+            match run_trial_until(&dir, index, &crate::stop_on_signal())
+                .map_err(CliError::failed)?
+            {
+                TrialState::Done(_) => println!("trial {index}: done before"),
+                TrialState::Busy => println!("trial {index}: another runner holds it"),
+                TrialState::Ran { resumed, .. } => match resumed {
+                    Some(k) => println!("trial {index}: done (resumed from log segment {k})"),
+                    None => println!("trial {index}: done"),
+                },
+                TrialState::Failed(why) => {
+                    return Err(CliError::Failed(format!("error: trial {index}: {why}")))
+                }
+                TrialState::Interrupted { time_s } => {
+                    return Err(CliError::Failed(format!(
+                    "trial {index}: stopped by a signal at t = {time_s:.6} s; its log ends in a \
+                     checkpoint there and the next run of the trial resumes from it"
+                )))
+                }
             }
-        },
+        }
         Action::Submit {
             dir,
             slurm,
@@ -206,10 +216,16 @@ fn run(
             .unwrap_or(1)
     });
     let bar = crate::progress_bar(quiet, "trials");
-    let s = run_all(dir, jobs, retry_failed, &|done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })
+    let s = run_all(
+        dir,
+        jobs,
+        retry_failed,
+        &crate::stop_on_signal(),
+        &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        },
+    )
     .map_err(CliError::failed)?;
     bar.finish_and_clear();
     println!("{}", s.report());
@@ -220,6 +236,12 @@ fn run(
         return Err(CliError::Failed(format!(
             "error: {} trials failed",
             s.failed.len()
+        )));
+    }
+    if !s.interrupted.is_empty() {
+        return Err(CliError::Failed(format!(
+            "stopped by a signal: {} trials left to resume from their checkpoints",
+            s.interrupted.len()
         )));
     }
     Ok(())

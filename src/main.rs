@@ -40,6 +40,15 @@ impl CliError {
     }
 }
 
+/// A stop flag that SIGINT and SIGTERM raise (Slurm sends SIGTERM at a job's time limit): a run
+/// or a campaign's running trials stop at the next step, each log ending in a checkpoint.
+pub fn stop_on_signal() -> soilbin_campaign::StopFlag {
+    let stop = soilbin_campaign::StopFlag::default();
+    let raise = stop.clone();
+    let _ = ctrlc::set_handler(move || raise.raise());
+    stop
+}
+
 /// A progress bar with elapsed time, percentage, `what` and the ETA; hidden when `quiet`.
 pub fn progress_bar(quiet: bool, what: &str) -> ProgressBar {
     if quiet {

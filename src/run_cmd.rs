@@ -29,12 +29,12 @@ pub fn run(
 ) -> Result<(), CliError> {
     // main runs every command on a pool of `threads` workers
     debug_assert!(threads.is_none_or(|n| n == rayon::current_num_threads()));
-    let run = SceneRun::new(setup(scene, set)?, &RunOptions { out, end }).map_err(|e| match e {
-        soilbin_campaign::SetupError::Scene(e) => CliError::scene(e),
-        other => CliError::input(other),
-    })?;
-    let stop = run.stop_flag();
-    let _ = ctrlc::set_handler(move || stop.raise());
+    let mut run =
+        SceneRun::new(setup(scene, set)?, &RunOptions { out, end }).map_err(|e| match e {
+            soilbin_campaign::SetupError::Scene(e) => CliError::scene(e),
+            other => CliError::input(other),
+        })?;
+    run.share_stop_flag(&crate::stop_on_signal());
     let bar = crate::progress_bar(quiet, "t = {msg}");
     let first_step = run.sim().step_count();
     let o = run

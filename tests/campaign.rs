@@ -6,7 +6,8 @@
 //! - the responses are physics: the bin's floor carries the weight of the settled bed less what the
 //!   walls hold by friction (between 75 % and 101 % of it);
 //! - a trial killed after its first checkpoint resumes from it and gives the same responses, bit for
-//!   bit, as the same trial run straight through;
+//!   bit, as the same trial run straight through; SIGTERM stops `campaign run` with a checkpoint at
+//!   the step reached, and the trial resumes from there to the same responses;
 //! - `analyse` writes the responses' table and, for a sensitivity campaign, elasticities with
 //!   intervals and a tornado plot.
 
@@ -202,6 +203,90 @@ fn a_killed_trial_resumes_to_the_same_responses() {
         String::from_utf8_lossy(&out.stdout)
     );
     let (a, b) = (result(&straight, 3), result(&killed, 3));
+    assert_eq!(a["responses"], b["responses"], "resumed responses differ");
+    assert_eq!(b["segments"].as_array().unwrap().len(), 2);
+}
+
+/// SIGTERM (Slurm's signal at a job's time limit) stops `campaign run` cleanly: the running trial's
+/// log ends in a checkpoint at the step it reached (past its last periodic one, 0.05 s apart), it
+/// stays unfinished (not failed), the run says which and exits 1, and the next `campaign run`
+/// resumes it there to the responses of the trial run straight through, bit for bit.
+#[test]
+fn a_signal_stops_the_campaign_and_it_resumes_exactly() {
+    let root = temp_dir("sigterm");
+    let file = campaign_file(&root, "Grid(2)", "Table");
+    let (straight, stopped) = (root.join("straight"), root.join("stopped"));
+    for d in [&straight, &stopped] {
+        soilbin(&[
+            "campaign",
+            "plan",
+            file.to_str().unwrap(),
+            "--dir",
+            d.to_str().unwrap(),
+        ]);
+    }
+    let s = stopped.to_str().unwrap();
+    let child = Command::new(bin())
+        .args(["campaign", "run", s, "--jobs", "1", "--quiet"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the signal once the first trial has written its first checkpoint
+    let log = stopped.join("trials/0000/trial.mcap");
+    let t0 = std::time::Instant::now();
+    while !soilbin_log::read_messages(&log, &["/checkpoint"]).is_ok_and(|r| !r.messages.is_empty())
+    {
+        assert!(t0.elapsed().as_secs() < 120, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    let line = text
+        .lines()
+        .find(|l| l.contains("stopped by a signal at t = "))
+        .unwrap_or_else(|| panic!("no interrupted trial in {text}"));
+    let id = &line["trial ".len().."trial ".len() + 4];
+    let index: usize = id.parse().unwrap();
+    let said: f64 = line
+        .split("t = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap();
+    let tdir = stopped.join(format!("trials/{id}"));
+    assert!(!tdir.join("result.json").exists() && !tdir.join("failed.json").exists());
+    let cks = soilbin_log::read_messages(&tdir.join("trial.mcap"), &["/checkpoint"]).unwrap();
+    let last = cks.messages.last().unwrap().time_s;
+    assert!(
+        (last - said).abs() < 1e-6,
+        "the log's last checkpoint at {last} s, said {said} s"
+    );
+    let periodic = (last / 0.05).floor() * 0.05;
+    assert!(
+        last > periodic + 1e-9,
+        "a checkpoint at the stop ({last} s), not only the periodic ones"
+    );
+    let st = soilbin(&["campaign", "status", s]);
+    assert!(
+        String::from_utf8_lossy(&st.stdout).contains("1 partial"),
+        "{st:?}"
+    );
+    let again = soilbin(&["campaign", "run", s, "--jobs", "1", "--quiet"]);
+    assert!(String::from_utf8_lossy(&again.stdout).contains("resumed from a checkpoint"));
+    soilbin(&[
+        "campaign",
+        "trial",
+        straight.to_str().unwrap(),
+        "--index",
+        &index.to_string(),
+    ]);
+    let (a, b) = (result(&straight, index), result(&stopped, index));
     assert_eq!(a["responses"], b["responses"], "resumed responses differ");
     assert_eq!(b["segments"].as_array().unwrap().len(), 2);
 }

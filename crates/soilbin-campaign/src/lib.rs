@@ -51,3 +51,5 @@ pub use calibration::CampaignError;
 pub use error::{CompareError, MechanismRunError, PlanError, SetupError, TrialRunError};
 pub use scene_run::{open_scene, Outcome, RunOptions, SceneRun, SceneSetup};
 pub use sink::McapSink;
+/// The flag that stops a run, or a campaign's running trials, cleanly between two steps.
+pub use soilbin_cosim::StopFlag;

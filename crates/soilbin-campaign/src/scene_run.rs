@@ -343,6 +343,11 @@ impl SceneRun {
         self.run.stop_flag()
     }
 
+    /// Stops the run by `flag`, shared with others (a campaign's running trials).
+    pub fn share_stop_flag(&mut self, flag: &StopFlag) {
+        self.run.share_stop_flag(flag);
+    }
+
     /// The log being written.
     pub fn log(&self) -> &Path {
         &self.log

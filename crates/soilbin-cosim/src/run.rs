@@ -342,6 +342,12 @@ impl<S: Sink> Run<S> {
         self.stop.clone()
     }
 
+    /// Stops this run by `flag` instead of its own: one signal then stops every run that shares it
+    /// (a campaign's trials).
+    pub fn share_stop_flag(&mut self, flag: &StopFlag) {
+        self.stop = flag.clone();
+    }
+
     /// The engine.
     pub fn sim(&self) -> &Simulation {
         &self.sim

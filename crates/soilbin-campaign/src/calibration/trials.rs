@@ -22,6 +22,7 @@ use crate::campaign::{load_campaign_file, LoadedCampaignFile};
 use crate::error::TrialRunError;
 use soilbin_cosim::repose::{Repose, ReposeOptions};
 use soilbin_cosim::trial::Ending;
+use soilbin_cosim::StopFlag;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -235,7 +236,7 @@ pub fn run_batch(
     match runner {
         Runner::Here { jobs } => {
             // a trial that failed before (an instability) is run again: the search needs it
-            let summary = run_some(dir, &indices, *jobs, true, progress)?;
+            let summary = run_some(dir, &indices, *jobs, true, &StopFlag::default(), progress)?;
             if let Some((id, why)) = summary.failed.first() {
                 return Err(TrialRunError::Failed(id.clone(), why.clone()));
             }

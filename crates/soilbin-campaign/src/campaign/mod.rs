@@ -36,4 +36,4 @@ pub mod trial;
 pub use file::{load_campaign_file, CampaignFile, LoadedCampaignFile};
 pub use plan::{plan, Manifest, Planned};
 pub use runner::{run_all, run_some, status, RunSummary, Standing, Status};
-pub use trial::{run_trial, TrialResult, TrialState};
+pub use trial::{run_trial, run_trial_until, TrialResult, TrialState};

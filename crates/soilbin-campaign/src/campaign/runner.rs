@@ -3,8 +3,10 @@
 //! resume), waiting (the log it restarts from is not there yet) or pending.
 
 use super::plan::Manifest;
-use super::trial::{read_result, run_trial, segments, TrialState};
+use super::trial::{read_result, run_trial_until, segments, TrialState};
 use crate::error::PlanError;
+use soilbin_cosim::StopFlag;
+use std::fmt::Write as _;
 use std::fs::{File, TryLockError};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -163,11 +165,14 @@ pub struct RunSummary {
     pub failed: Vec<(String, String)>,
     /// Passed by: (trial id, the start_from log that is not there yet).
     pub waiting: Vec<(String, PathBuf)>,
+    /// Stopped by the stop flag: (trial id, the simulated time its checkpoint holds); they resume
+    /// from there. Trials not started when the flag rose are left pending.
+    pub interrupted: Vec<(String, f64)>,
 }
 
 impl RunSummary {
     /// One line: run now, resumed, done before, busy, failed, waiting; then one line per log the
-    /// waiting trials need.
+    /// waiting trials need, and one per trial a signal stopped.
     pub fn report(&self) -> String {
         let mut out = format!(
             "{} trials run now ({} resumed from a checkpoint), {} done before, {} held by another runner, {} failed, {} waiting for a start_from log",
@@ -178,6 +183,12 @@ impl RunSummary {
             self.failed.len(),
             self.waiting.len()
         );
+        for (id, t) in &self.interrupted {
+            let _ = write!(
+                out,
+                "\ntrial {id}: stopped by a signal at t = {t:.6} s, its log ends in a checkpoint there: `campaign run` resumes it"
+            );
+        }
         if !self.waiting.is_empty() {
             out.push('\n');
             out.push_str(
@@ -194,26 +205,30 @@ impl RunSummary {
 }
 
 /// Runs every trial of the campaign in `dir` that is not done, `jobs` at once; failed trials are run
-/// again only with `retry_failed`. `progress` hears (trials finished, trials in all).
+/// again only with `retry_failed`. `progress` hears (trials finished, trials in all). Raising `stop`
+/// (from a signal handler) stops the running trials at their next step, each log ending in a
+/// checkpoint, and starts no more ([`RunSummary::interrupted`]).
 pub fn run_all(
     dir: &Path,
     jobs: usize,
     retry_failed: bool,
+    stop: &StopFlag,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<RunSummary, PlanError> {
     let m = Manifest::read(dir)?;
     let all: Vec<usize> = (0..m.trials.len()).collect();
-    run_some(dir, &all, jobs, retry_failed, progress)
+    run_some(dir, &all, jobs, retry_failed, stop, progress)
 }
 
 /// Runs the trials `indices` of the campaign in `dir` that are not done, `jobs` at once (failed ones
 /// again only with `retry_failed`): a search that plans its next trials from the last ones' results.
-/// `progress` hears (trials of `indices` finished, trials in `indices`).
+/// `progress` hears (trials of `indices` finished, trials in `indices`); `stop` as in [`run_all`].
 pub fn run_some(
     dir: &Path,
     indices: &[usize],
     jobs: usize,
     retry_failed: bool,
+    stop: &StopFlag,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<RunSummary, PlanError> {
     let m = Manifest::read(dir)?;
@@ -268,9 +283,12 @@ pub fn run_some(
                     }
                 };
                 loop {
+                    if stop.is_raised() {
+                        break;
+                    }
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     let Some(&index) = todo.get(k) else { break };
-                    let r = pool.install(|| run_trial(dir, index));
+                    let r = pool.install(|| run_trial_until(dir, index, stop));
                     if let Ok(mut s) = summary.lock() {
                         match r {
                             Ok(TrialState::Ran { resumed, .. }) => {
@@ -281,6 +299,9 @@ pub fn run_some(
                             Ok(TrialState::Busy) => s.busy += 1,
                             Ok(TrialState::Failed(why)) => {
                                 s.failed.push((m.trials[index].id.clone(), why))
+                            }
+                            Ok(TrialState::Interrupted { time_s }) => {
+                                s.interrupted.push((m.trials[index].id.clone(), time_s))
                             }
                             Err(e) => {
                                 if let Ok(mut f) = first_error.lock() {

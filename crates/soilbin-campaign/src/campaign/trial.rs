@@ -6,13 +6,16 @@
 //! - a trial killed part-way resumes from the last intact checkpoint of its log segments
 //!   (`trial.mcap`, then `trial.1.mcap`, …), a continuation scene starting from it;
 //! - when it ends, its responses are read from its segments and written atomically to `result.json`;
-//!   a trial that failed (an instability) writes `failed.json` with the diagnosis instead.
+//!   a trial that failed (an instability) writes `failed.json` with the diagnosis instead;
+//! - a trial stopped by its stop flag (a signal: Slurm's SIGTERM at the time limit, a Ctrl-C) ends
+//!   its log with a checkpoint at that step and stays unfinished, to resume from exactly there.
 
 use super::plan::{campaign_of, write_atomically, write_scene, Manifest};
 use super::responses::{evaluate, TrialLogs};
 use crate::error::PlanError;
 use crate::scene_run::{open_scene, RunOptions, SceneRun};
 use serde::{Deserialize, Serialize};
+use soilbin_cosim::{RunError, StopFlag};
 use std::collections::BTreeMap;
 use std::fs::{File, TryLockError};
 use std::path::{Path, PathBuf};
@@ -50,6 +53,12 @@ pub enum TrialState {
     },
     /// The run failed (the engine's diagnosis); recorded in `failed.json`.
     Failed(String),
+    /// Stopped by the stop flag at simulated time `time_s`: its log ends in a checkpoint there, and
+    /// the next run of the trial resumes from it.
+    Interrupted {
+        /// Simulated time reached (s).
+        time_s: f64,
+    },
 }
 
 /// The log segment `k` of a trial: `trial.mcap`, then `trial.1.mcap`, …
@@ -87,6 +96,11 @@ pub fn read_result(tdir: &Path) -> Option<TrialResult> {
 
 /// Runs trial `index` of the campaign in `dir` (with the calling thread's rayon pool).
 pub fn run_trial(dir: &Path, index: usize) -> Result<TrialState, PlanError> {
+    run_trial_until(dir, index, &StopFlag::default())
+}
+
+/// [`run_trial`], stopped cleanly when `stop` is raised ([`TrialState::Interrupted`]).
+pub fn run_trial_until(dir: &Path, index: usize, stop: &StopFlag) -> Result<TrialState, PlanError> {
     let manifest = Manifest::read(dir)?;
     let tdir = manifest
         .trial_dir(dir, index)
@@ -110,10 +124,14 @@ pub fn run_trial(dir: &Path, index: usize) -> Result<TrialState, PlanError> {
     let outcome = open_scene(&scene_path)
         .map_err(|e| PlanError::Trial(manifest.trials[index].id.clone(), Box::new(e)))
         .and_then(|setup| SceneRun::new(setup, &RunOptions::default()).map_err(PlanError::Setup))
-        .and_then(|run| {
+        .and_then(|mut run| {
+            run.share_stop_flag(stop);
             run.run(&mut |_| {})
                 .map_err(|e| PlanError::Log(e.to_string()))
         })?;
+    if let Some(RunError::Stopped { time, .. }) = outcome.stopped {
+        return Ok(TrialState::Interrupted { time_s: time });
+    }
     if let Some(why) = &outcome.stopped {
         let text = serde_json::json!({ "index": index, "reason": why.to_string() }).to_string();
         write_atomically(&tdir.join("failed.json"), text.as_bytes())?;
