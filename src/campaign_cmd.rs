@@ -140,27 +140,7 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
             retry_failed,
             quiet,
         } => run(&dir, jobs, retry_failed, quiet)?,
-        Action::Trial { dir, index } => {
-            match run_trial_until(&dir, index, &crate::stop_on_signal())
-                .map_err(CliError::failed)?
-            {
-                TrialState::Done(_) => println!("trial {index}: done before"),
-                TrialState::Busy => println!("trial {index}: another runner holds it"),
-                TrialState::Ran { resumed, .. } => match resumed {
-                    Some(k) => println!("trial {index}: done (resumed from log segment {k})"),
-                    None => println!("trial {index}: done"),
-                },
-                TrialState::Failed(why) => {
-                    return Err(CliError::Failed(format!("error: trial {index}: {why}")))
-                }
-                TrialState::Interrupted { time_s } => {
-                    return Err(CliError::Failed(format!(
-                    "trial {index}: stopped by a signal at t = {time_s:.6} s; its log ends in a \
-                     checkpoint there and the next run of the trial resumes from it"
-                )))
-                }
-            }
-        }
+        Action::Trial { dir, index } => trial(&dir, index)?,
         Action::Submit {
             dir,
             slurm,
@@ -229,21 +209,19 @@ fn run(
     .map_err(CliError::failed)?;
     bar.finish_and_clear();
     println!("{}", s.report());
-    for (id, why) in &s.failed {
-        eprintln!("trial {id} failed: {why}");
+    if let Some(why) = s.shortfall() {
+        return Err(CliError::Failed(format!("error: {why}")));
     }
-    if !s.failed.is_empty() {
-        return Err(CliError::Failed(format!(
-            "error: {} trials failed",
-            s.failed.len()
-        )));
+    Ok(())
+}
+
+/// `soilbin campaign trial DIR --index K` (a Slurm array task runs this).
+fn trial(dir: &std::path::Path, index: usize) -> Result<(), CliError> {
+    let state = run_trial_until(dir, index, &crate::stop_on_signal()).map_err(CliError::failed)?;
+    if state.stopped_short() {
+        return Err(CliError::Failed(format!("error: trial {index}: {state}")));
     }
-    if !s.interrupted.is_empty() {
-        return Err(CliError::Failed(format!(
-            "stopped by a signal: {} trials left to resume from their checkpoints",
-            s.interrupted.len()
-        )));
-    }
+    println!("trial {index}: {state}");
     Ok(())
 }
 

@@ -40,8 +40,7 @@ impl CliError {
     }
 }
 
-/// A stop flag that SIGINT and SIGTERM raise (Slurm sends SIGTERM at a job's time limit): a run
-/// or a campaign's running trials stop at the next step, each log ending in a checkpoint.
+/// A stop flag SIGINT and SIGTERM raise (Slurm's at a time limit): runs end in a checkpoint.
 pub fn stop_on_signal() -> soilbin_campaign::StopFlag {
     let stop = soilbin_campaign::StopFlag::default();
     let raise = stop.clone();

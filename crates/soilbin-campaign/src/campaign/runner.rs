@@ -204,6 +204,27 @@ impl RunSummary {
     }
 }
 
+impl RunSummary {
+    /// Why the run is not complete, when it is not: trials failed (a line each, with the
+    /// diagnosis), or a signal stopped some.
+    pub fn shortfall(&self) -> Option<String> {
+        if !self.failed.is_empty() {
+            let mut out = format!("{} trials failed", self.failed.len());
+            for (id, why) in &self.failed {
+                let _ = write!(out, "\ntrial {id} failed: {why}");
+            }
+            Some(out)
+        } else if !self.interrupted.is_empty() {
+            Some(format!(
+                "stopped by a signal: {} trials left to resume from their checkpoints",
+                self.interrupted.len()
+            ))
+        } else {
+            None
+        }
+    }
+}
+
 /// Runs every trial of the campaign in `dir` that is not done, `jobs` at once; failed trials are run
 /// again only with `retry_failed`. `progress` hears (trials finished, trials in all). Raising `stop`
 /// (from a signal handler) stops the running trials at their next step, each log ending in a

@@ -61,6 +61,32 @@ pub enum TrialState {
     },
 }
 
+impl TrialState {
+    /// Whether the trial ended without its result: it failed, or a signal stopped it.
+    pub fn stopped_short(&self) -> bool {
+        matches!(self, TrialState::Failed(_) | TrialState::Interrupted { .. })
+    }
+}
+
+impl std::fmt::Display for TrialState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TrialState::Done(_) => write!(f, "done before"),
+            TrialState::Busy => write!(f, "another runner holds it"),
+            TrialState::Ran {
+                resumed: Some(k), ..
+            } => write!(f, "done (resumed from log segment {k})"),
+            TrialState::Ran { resumed: None, .. } => write!(f, "done"),
+            TrialState::Failed(why) => write!(f, "failed: {why}"),
+            TrialState::Interrupted { time_s } => write!(
+                f,
+                "stopped by a signal at t = {time_s:.6} s; its log ends in a checkpoint there and \
+                 the next run of the trial resumes from it"
+            ),
+        }
+    }
+}
+
 /// The log segment `k` of a trial: `trial.mcap`, then `trial.1.mcap`, …
 pub fn segment_name(k: usize) -> String {
     if k == 0 {
