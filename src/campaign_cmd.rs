@@ -5,7 +5,7 @@ use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
     analysis::analyse, load_campaign_file, plan, plan::preflight, refine::verify_round, run_all,
-    run_trial_until, status, TrialState,
+    run_trial_until, status,
 };
 use std::path::PathBuf;
 

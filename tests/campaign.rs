@@ -141,18 +141,7 @@ fn a_bad_path_is_refused_with_its_line() {
 /// trial run straight through, bit for bit.
 #[test]
 fn a_killed_trial_resumes_to_the_same_responses() {
-    let root = temp_dir("resume");
-    let file = campaign_file(&root, "Grid(2)", "Table");
-    let (straight, killed) = (root.join("straight"), root.join("killed"));
-    for d in [&straight, &killed] {
-        soilbin(&[
-            "campaign",
-            "plan",
-            file.to_str().unwrap(),
-            "--dir",
-            d.to_str().unwrap(),
-        ]);
-    }
+    let (straight, killed) = planned_twice(&temp_dir("resume"), "straight", "killed");
     soilbin(&[
         "campaign",
         "trial",
@@ -213,18 +202,7 @@ fn a_killed_trial_resumes_to_the_same_responses() {
 /// resumes it there to the responses of the trial run straight through, bit for bit.
 #[test]
 fn a_signal_stops_the_campaign_and_it_resumes_exactly() {
-    let root = temp_dir("sigterm");
-    let file = campaign_file(&root, "Grid(2)", "Table");
-    let (straight, stopped) = (root.join("straight"), root.join("stopped"));
-    for d in [&straight, &stopped] {
-        soilbin(&[
-            "campaign",
-            "plan",
-            file.to_str().unwrap(),
-            "--dir",
-            d.to_str().unwrap(),
-        ]);
-    }
+    let (straight, stopped) = planned_twice(&temp_dir("sigterm"), "straight", "stopped");
     let s = stopped.to_str().unwrap();
     let child = Command::new(bin())
         .args(["campaign", "run", s, "--jobs", "1", "--quiet"])

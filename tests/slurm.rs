@@ -104,18 +104,7 @@ fn a_job_array_with_a_cancelled_task_gives_the_local_answer() {
     if !cluster_or_skip() {
         return;
     }
-    let root = temp_dir("slurm");
-    let file = campaign_file(&root, "Grid(2)", "Table");
-    let (local, array) = (root.join("local"), root.join("array"));
-    for d in [&local, &array] {
-        soilbin(&[
-            "campaign",
-            "plan",
-            file.to_str().unwrap(),
-            "--dir",
-            d.to_str().unwrap(),
-        ]);
-    }
+    let (local, array) = planned_twice(&temp_dir("slurm"), "local", "array");
     soilbin(&[
         "campaign",
         "run",

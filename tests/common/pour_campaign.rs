@@ -65,6 +65,22 @@ pub fn campaign_file(dir: &Path, design: &str, analysis: &str) -> PathBuf {
     p
 }
 
+/// The `Grid(2)` campaign planned twice, into `root/a` and `root/b` (a run to compare with another).
+pub fn planned_twice(root: &Path, a: &str, b: &str) -> (PathBuf, PathBuf) {
+    let file = campaign_file(root, "Grid(2)", "Table");
+    let (a, b) = (root.join(a), root.join(b));
+    for d in [&a, &b] {
+        soilbin(&[
+            "campaign",
+            "plan",
+            file.to_str().unwrap(),
+            "--dir",
+            d.to_str().unwrap(),
+        ]);
+    }
+    (a, b)
+}
+
 pub fn soilbin(args: &[&str]) -> std::process::Output {
     let out = Command::new(bin()).args(args).output().unwrap();
     assert!(
