@@ -1,10 +1,10 @@
-//! `soilbin campaign …`: plan, run, trial, submit, status, analyse.
+//! `soilbin campaign …`: plan, run, trial, submit, status, analyse, archive, verify.
 
 use crate::CliError;
 use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
-    analysis::analyse, load_campaign_file, plan, plan::preflight, refine::verify_round, run_all,
+    analysis::analyse, archive, load_campaign_file, plan, plan::preflight, refine::verify_round, run_all,
     run_trial_until, status,
 };
 use std::path::PathBuf;
@@ -98,6 +98,15 @@ pub enum Action {
         /// The campaign directory.
         dir: PathBuf,
     },
+    /// Copy the campaign's record without its logs (manifest, scenes, results, analysis) into TO,
+    /// adding to the record there; the copy is a campaign directory itself.
+    Archive {
+        /// The campaign directory.
+        dir: PathBuf,
+        /// The record's folder.
+        #[arg(long)]
+        to: PathBuf,
+    },
     /// Add a verification round with fresh seeds at the calibrated point; a finished round that
     /// failed its test first joins the design (the fit refined with it) and the point is found again.
     Verify {
@@ -157,23 +166,9 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
         Action::Status { dir } => {
             print!("{}", status(&dir).map_err(CliError::input)?.report());
         }
-        Action::Analyse { dir } => {
-            let a = analyse(&dir).map_err(CliError::failed)?;
-            println!("{} of {} trials finished", a.finished.0, a.finished.1);
-            for (name, s) in &a.sensitivity {
-                for x in s {
-                    println!(
-                        "{name}: elasticity to {} {:.3} ± {:.3}",
-                        x.parameter, x.elasticity.0, x.elasticity.1
-                    );
-                }
-            }
-            if let Some(cal) = &a.calibration {
-                print!("{}", cal.report());
-            }
-            for f in &a.files {
-                println!("wrote {}", f.display());
-            }
+        Action::Analyse { dir } => print!("{}", analyse(&dir).map_err(CliError::failed)?.report()),
+        Action::Archive { dir, to } => {
+            println!("{}", archive(&dir, &to).map_err(CliError::failed)?.report());
         }
         Action::Verify { dir, seeds } => {
             let round = verify_round(&dir, seeds).map_err(CliError::input)?;

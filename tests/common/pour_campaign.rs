@@ -105,3 +105,11 @@ pub fn soilbin_fails(args: &[&str]) -> String {
     assert!(!out.status.success(), "soilbin {args:?} should have failed");
     String::from_utf8_lossy(&out.stderr).to_string()
 }
+
+/// The number of trials a campaign directory's manifest plans.
+#[allow(dead_code)]
+pub fn trial_count(dir: &Path) -> usize {
+    let text = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
+    let m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    m["trials"].as_array().unwrap().len()
+}

@@ -206,6 +206,9 @@ pub enum PlanError {
     /// A trial's log cannot be written or read.
     #[error("{0}")]
     Log(String),
+    /// A campaign's record cannot be archived where asked (another campaign's record is there).
+    #[error("cannot archive: {0}")]
+    Archive(String),
     /// Verification trials cannot be added now (what is missing, and what to do).
     #[error("cannot verify: {0}")]
     Verify(String),

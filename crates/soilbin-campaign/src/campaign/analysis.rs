@@ -64,6 +64,29 @@ pub struct Analysis {
     pub files: Vec<PathBuf>,
 }
 
+impl Analysis {
+    /// What it found, for people: the trials finished, each sensitivity, the calibration, the
+    /// files written.
+    pub fn report(&self) -> String {
+        let mut out = format!("{} of {} trials finished\n", self.finished.0, self.finished.1);
+        for (name, s) in &self.sensitivity {
+            for x in s {
+                out += &format!(
+                    "{name}: elasticity to {} {:.3} ± {:.3}\n",
+                    x.parameter, x.elasticity.0, x.elasticity.1
+                );
+            }
+        }
+        if let Some(cal) = &self.calibration {
+            out += &cal.report();
+        }
+        for f in &self.files {
+            out += &format!("wrote {}\n", f.display());
+        }
+        out
+    }
+}
+
 /// Each design point's parameter values and mean response over its seeds (points whose trials all
 /// have the response).
 fn point_means(

@@ -9,11 +9,12 @@
 //!
 //! The rooms: [`file`] (the campaign file), [`design`] (where the points go), [`plan`] (trial scenes
 //! and the manifest), [`trial`] (one trial: lock, resume, responses), [`runner`] (this machine, and
-//! the status), [`slurm`] (job arrays), [`responses`] (numbers from logs; [`shear`] for the shear box), [`analysis`] ([`mohr`]
+//! the status), [`slurm`] (job arrays), [`archive`] (the record without the logs), [`responses`] (numbers from logs; [`shear`] for the shear box), [`analysis`] ([`mohr`]
 //! for the Mohr–Coulomb envelope; [`inversion`] and [`gp`] for the calibration's surrogates; [`refine`]
 //! for its verification rounds).
 
 pub mod analysis;
+pub mod archive;
 pub mod calibrate;
 pub mod design;
 pub mod file;
@@ -33,6 +34,7 @@ pub mod slurm;
 pub mod stats;
 pub mod trial;
 
+pub use archive::{archive, Archived};
 pub use file::{load_campaign_file, CampaignFile, LoadedCampaignFile};
 pub use plan::{plan, Manifest, Planned};
 pub use runner::{run_all, run_some, status, RunSummary, Standing, Status};
