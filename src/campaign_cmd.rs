@@ -4,8 +4,8 @@ use crate::CliError;
 use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
-    analysis::analyse, archive, load_campaign_file, plan, plan::preflight, refine::verify_round, run_all,
-    run_trial_until, status,
+    analysis::analyse, archive, load_campaign_file, plan, plan::preflight, refine::verify_round,
+    run_all, run_trial_until, status,
 };
 use std::path::PathBuf;
 

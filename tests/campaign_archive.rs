@@ -61,7 +61,11 @@ fn the_record_grows_without_the_logs_and_is_never_overwritten() {
     );
     assert_eq!(files_named(&record, "mcap"), 0, "no log in the record");
     assert!(files_named(&a, "mcap") >= 2);
-    assert_eq!(files_named(&record, "ron"), n + 1, "each trial's scene and the campaign file");
+    assert_eq!(
+        files_named(&record, "ron"),
+        n + 1,
+        "each trial's scene and the campaign file"
+    );
     assert!(status(&record).contains("2 done"), "{}", status(&record));
 
     // the rest of the campaign, then the record again: the new results join it
@@ -77,12 +81,19 @@ fn the_record_grows_without_the_logs_and_is_never_overwritten() {
     soilbin(&["campaign", "analyse", a.to_str().unwrap()]);
     soilbin(&["campaign", "analyse", record.to_str().unwrap()]);
     let table = |d: &Path| std::fs::read_to_string(d.join("analysis/responses.csv")).unwrap();
-    assert_eq!(table(&a), table(&record), "the record analyses to the same table");
+    assert_eq!(
+        table(&a),
+        table(&record),
+        "the record analyses to the same table"
+    );
 
     // the same campaign planned again: its trial's responses equal the record's, so it is taken
     soilbin(&["campaign", "trial", b.to_str().unwrap(), "--index", "0"]);
     let again = archive(&b, &record);
-    assert!(again.contains(&format!("{n} trials with a result (0 added now)")), "{again}");
+    assert!(
+        again.contains(&format!("{n} trials with a result (0 added now)")),
+        "{again}"
+    );
 
     // a record whose responses differ is refused, and left as it was
     let p = record.join("trials/0001/result.json");
@@ -120,5 +131,8 @@ fn the_record_grows_without_the_logs_and_is_never_overwritten() {
         "--to",
         record.to_str().unwrap(),
     ]);
-    assert!(why.contains("holds the record of another campaign"), "{why}");
+    assert!(
+        why.contains("holds the record of another campaign"),
+        "{why}"
+    );
 }

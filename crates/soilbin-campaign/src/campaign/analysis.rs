@@ -68,7 +68,10 @@ impl Analysis {
     /// What it found, for people: the trials finished, each sensitivity, the calibration, the
     /// files written.
     pub fn report(&self) -> String {
-        let mut out = format!("{} of {} trials finished\n", self.finished.0, self.finished.1);
+        let mut out = format!(
+            "{} of {} trials finished\n",
+            self.finished.0, self.finished.1
+        );
         for (name, s) in &self.sensitivity {
             for x in s {
                 out += &format!(

@@ -85,7 +85,10 @@ pub fn archive(dir: &Path, to: &Path) -> Result<Archived, PlanError> {
         ..Archived::default()
     };
     for t in &m.trials {
-        let (from, into) = (dir.join("trials").join(&t.id), to.join("trials").join(&t.id));
+        let (from, into) = (
+            dir.join("trials").join(&t.id),
+            to.join("trials").join(&t.id),
+        );
         create(&into)?;
         let (new, old) = (read_result(&from), read_result(&into));
         if let (Some(n), Some(o)) = (&new, &old) {
