@@ -171,6 +171,8 @@ pub struct BladeCase {
     pub speed_m_s: f64,
     /// Steady draft −F_x (N).
     pub draft: Mean,
+    /// Each finished trial's bed seed and steady draft (N).
+    pub seed_drafts: Vec<(u64, f64)>,
     /// Steady vertical force on the blade, upward positive (N).
     pub lift: Mean,
     /// McKyes & Ali's narrow tine with its inertial term at this depth and speed.
@@ -213,9 +215,18 @@ pub fn campaign_mean(dir: &Path, name: &str) -> Result<f64, PlanError> {
     Ok(v.iter().sum::<f64>() / v.len() as f64)
 }
 
-/// A design point's speed and its seeds' depths, drafts, lifts and wall times, and whether any
-/// was resumed.
-type PointSamples = (f64, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, bool);
+/// A design point's speed, and each of its finished trials' seed, depth, draft, lift and wall time;
+/// whether any was resumed.
+#[derive(Default)]
+struct PointSamples {
+    speed: f64,
+    seeds: Vec<u64>,
+    depths: Vec<f64>,
+    drafts: Vec<f64>,
+    lifts: Vec<f64>,
+    walls: Vec<f64>,
+    resumed: bool,
+}
 
 /// The cases of a blade campaign (parameters `tip_z` and `speed`; responses `fx`, `fz`, `surface`),
 /// the blade `width_m` wide, with the model fed `soil`.
@@ -248,18 +259,21 @@ pub fn blade_cases(
         ) else {
             continue;
         };
-        let e = points
-            .entry(t.point)
-            .or_insert_with(|| (t.values[speed], vec![], vec![], vec![], vec![], false));
-        e.1.push(surface - t.values[tip]);
-        e.2.push(-fx);
-        e.3.push(fz);
-        e.4.push(r.wall_s);
-        e.5 |= r.segments.len() > 1;
+        let e = points.entry(t.point).or_insert_with(|| PointSamples {
+            speed: t.values[speed],
+            ..PointSamples::default()
+        });
+        e.seeds.push(t.seed);
+        e.depths.push(surface - t.values[tip]);
+        e.drafts.push(-fx);
+        e.lifts.push(fz);
+        e.walls.push(r.wall_s);
+        e.resumed |= r.segments.len() > 1;
     }
     points
         .into_values()
-        .map(|(v, depths, drafts, lifts, walls, resumed)| {
+        .map(|p| {
+            let (v, depths) = (p.speed, &p.depths);
             let depth = depths.iter().sum::<f64>() / depths.len() as f64;
             let tine = Tine {
                 width_m,
@@ -278,10 +292,16 @@ pub fn blade_cases(
             Ok(BladeCase {
                 depth_m: depth,
                 speed_m_s: v,
-                draft: mean(&drafts),
-                wall_s: walls.iter().sum::<f64>() / walls.len() as f64,
-                resumed,
-                lift: mean(&lifts),
+                draft: mean(&p.drafts),
+                seed_drafts: p
+                    .seeds
+                    .iter()
+                    .copied()
+                    .zip(p.drafts.iter().copied())
+                    .collect(),
+                wall_s: p.walls.iter().sum::<f64>() / p.walls.len() as f64,
+                resumed: p.resumed,
+                lift: mean(&p.lifts),
                 model,
                 godwin: godwin_odogherty(&tine, soil, v, 9.81).map_err(fail)?,
                 godwin_critical,
@@ -294,12 +314,18 @@ pub fn blade_cases(
 
 /// Least-squares draft = H₀ + k v² over cases at one depth: (H₀, k), with at least two speeds.
 pub fn speed2_fit(cases: &[&BladeCase]) -> Option<(f64, f64)> {
-    if cases.len() < 2 {
+    let speeds: Vec<f64> = cases.iter().map(|c| c.speed_m_s).collect();
+    let drafts: Vec<f64> = cases.iter().map(|c| c.draft.mean).collect();
+    least_squares_v2(&speeds, &drafts)
+}
+
+/// Least-squares y = a + b v² over (speeds, y): (a, b), with at least two distinct speeds.
+fn least_squares_v2(speeds: &[f64], y: &[f64]) -> Option<(f64, f64)> {
+    if speeds.len() < 2 || speeds.len() != y.len() {
         return None;
     }
-    let n = cases.len() as f64;
-    let x: Vec<f64> = cases.iter().map(|c| c.speed_m_s.powi(2)).collect();
-    let y: Vec<f64> = cases.iter().map(|c| c.draft.mean).collect();
+    let n = speeds.len() as f64;
+    let x: Vec<f64> = speeds.iter().map(|v| v.powi(2)).collect();
     let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
     let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
     if sxx <= 0.0 {
@@ -307,11 +333,43 @@ pub fn speed2_fit(cases: &[&BladeCase]) -> Option<(f64, f64)> {
     }
     let k = x
         .iter()
-        .zip(&y)
+        .zip(y)
         .map(|(a, b)| (a - mx) * (b - my))
         .sum::<f64>()
         / sxx;
     Some((my - k * mx, k))
+}
+
+/// [`speed2_fit`] seed by seed over the seeds every case of the group has — each bed's own H₀ and
+/// k — as means over the seeds with their 95 % intervals; `None` with fewer than two such seeds.
+/// The means equal the fit of the cases' means (least squares is linear in the drafts).
+pub fn speed2_fit_by_seed(cases: &[&BladeCase]) -> Option<(Mean, Mean)> {
+    let points: Vec<(f64, &[(u64, f64)])> = cases
+        .iter()
+        .map(|c| (c.speed_m_s, c.seed_drafts.as_slice()))
+        .collect();
+    seed_fits(&points)
+}
+
+/// [`speed2_fit_by_seed`] on (speed, [(seed, draft)]) points.
+fn seed_fits(points: &[(f64, &[(u64, f64)])]) -> Option<(Mean, Mean)> {
+    let has = |p: &[(u64, f64)], s: u64| p.iter().find(|(t, _)| *t == s).map(|d| d.1);
+    let seeds: Vec<u64> = points
+        .first()?
+        .1
+        .iter()
+        .map(|(s, _)| *s)
+        .filter(|s| points.iter().all(|p| has(p.1, *s).is_some()))
+        .collect();
+    let speeds: Vec<f64> = points.iter().map(|p| p.0).collect();
+    let (mut h0, mut k) = (vec![], vec![]);
+    for s in &seeds {
+        let drafts: Vec<f64> = points.iter().filter_map(|p| has(p.1, *s)).collect();
+        let (a, b) = least_squares_v2(&speeds, &drafts)?;
+        h0.push(a);
+        k.push(b);
+    }
+    (seeds.len() >= 2).then(|| (mean(&h0), mean(&k)))
 }
 
 /// The mean depth of a group of cases (m).
@@ -354,4 +412,31 @@ pub fn compare_blade(
     let mut files = vec![file];
     files.extend(plots(&cases, width_m, &s.soil, s.critical.as_ref(), &out)?);
     Ok((md, files))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{seed_fits, t975};
+
+    #[test]
+    fn each_bed_is_fitted_on_its_own_and_the_seeds_give_the_interval() {
+        // bed s: draft = (10 + s) + (2 + s) v² exactly; bed 3 lacks one speed, so it is left out
+        let v = [0.5, 1.0, 2.0];
+        let line = |s: u64, v: f64| (s, (10.0 + s as f64) + (2.0 + s as f64) * v * v);
+        let p0 = [line(1, v[0]), line(2, v[0]), line(3, v[0])];
+        let p1 = [line(1, v[1]), line(2, v[1])];
+        let p2 = [line(2, v[2]), line(1, v[2]), line(3, v[2])];
+        let points: Vec<(f64, &[(u64, f64)])> =
+            vec![(v[0], &p0[..]), (v[1], &p1[..]), (v[2], &p2[..])];
+        let (h0, k) = seed_fits(&points).expect("two seeds at every speed");
+        assert_eq!((h0.n, k.n), (2, 2));
+        assert!((h0.mean - 11.5).abs() < 1e-12 && (k.mean - 3.5).abs() < 1e-12);
+        // two values one apart: standard error 0.5, times Student's t at one degree of freedom
+        let half = t975(1) * 0.5;
+        assert!((h0.half - half).abs() < 1e-9 && (k.half - half).abs() < 1e-9);
+        // one seed common to every speed: no interval to give
+        let lone = [line(1, v[1])];
+        let points: Vec<(f64, &[(u64, f64)])> = vec![(v[0], &p0[..]), (v[1], &lone[..])];
+        assert!(seed_fits(&points).is_none());
+    }
 }

@@ -2,7 +2,7 @@
 //! O'Dogherty's tine (the issue's model), McKyes & Ali's and the static log-spiral tine, fed the
 //! peak envelopes and then the critical state; the fits draft = H₀ + k v² beside the models'.
 
-use super::{by_depth, mean_depth, speed2_fit, BladeCase, Mean, Strength};
+use super::{by_depth, mean_depth, speed2_fit, speed2_fit_by_seed, BladeCase, Mean, Strength};
 use crate::error::PlanError;
 use soilbin_log::plot::{plot_series, Series};
 use soilbin_soil::godwin::godwin_odogherty;
@@ -71,7 +71,8 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
     }
     md.push_str(
         "\nThe quasi-static draft H₀ and the speed² coefficient k of draft = H₀ + k v² at each depth \
-         (least squares over the speeds), beside the models':\n\n\
+         (least squares over the speeds; ± the 95 % interval of each bed's own fit where two beds or \
+         more have every speed), beside the models':\n\n\
          | depth (mm) | DEM H₀ (N) | DEM k (N s²/m²) | Godwin–O'Dogherty H₀ (N) | DEM / it | its k | DEM / it | McKyes–Ali H₀ (N) | DEM / it | its k | DEM / it | log spiral H₀ (N) | DEM / it | spiral's r (mm) |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -79,9 +80,14 @@ pub fn report(title: &str, width_m: f64, s: &Strength, cases: &[BladeCase]) -> S
         if let Some((h0, k)) = speed2_fit(&g) {
             let depth = mean_depth(&g);
             let (go, mk) = (&g[0].godwin, &g[0].model);
+            // with two beds or more at every speed, each bed's own fit gives the interval
+            let (dem_h0, dem_k) = match speed2_fit_by_seed(&g) {
+                Some((a, b)) => (pm(&a), format!("{:.3} ± {:.3}", b.mean, b.half)),
+                None => (format!("{h0:.2}"), format!("{k:.3}")),
+            };
             let _ = writeln!(
                 md,
-                "| {:.1} | {h0:.2} | {k:.3} | {} | {} | {} | {} | {} | {:.0} |",
+                "| {:.1} | {dem_h0} | {dem_k} | {} | {} | {} | {} | {} | {:.0} |",
                 depth * 1e3,
                 against(h0, go.static_draft_n),
                 against(k, go.speed2_coefficient),
