@@ -558,7 +558,7 @@ fn trials_wait_for_the_bed_they_start_from() {
     let st = text(soilbin(&["campaign", "status", &b(&dir)]));
     assert!(
         st.contains("2 waiting for a start_from log, 2 pending")
-            && st.contains("bed-2.mcap (run it first): trials 0001, 0003"),
+            && st.contains("bed-2.mcap (run it first, or let its run end): trials 0001, 0003"),
         "{st}"
     );
     let ran = text(soilbin(&["campaign", "run", &b(&dir), "--quiet"]));
@@ -569,6 +569,15 @@ fn trials_wait_for_the_bed_they_start_from() {
     assert!(!dir.join("trials/0001/failed.json").exists());
     assert!(!dir.join("trials/0001/trial.mcap").exists());
     std::fs::copy(&bed1, root.join("bed-2.mcap")).unwrap();
+    // a bed a run is still writing (it holds the log's lock) is waited for, not started from
+    let writing = std::fs::File::open(root.join("bed-2.mcap")).unwrap();
+    writing.lock().unwrap();
+    let st = text(soilbin(&["campaign", "status", &b(&dir)]));
+    assert!(st.contains("2 done, 0 running, 0 failed, 0 partial (will resume), 0 corrupt (will rerun), 2 waiting"), "{st}");
+    let why = soilbin_fails(&["campaign", "trial", &b(&dir), "--index", "1"]);
+    assert!(why.contains("still being written"), "{why}");
+    assert!(!dir.join("trials/0001/trial.mcap").exists());
+    drop(writing);
     let ran = text(soilbin(&["campaign", "run", &b(&dir), "--quiet"]));
     assert!(
         ran.starts_with("2 trials run now (0 resumed from a checkpoint), 2 done before"),

@@ -55,4 +55,4 @@ pub use records::{
 };
 pub use vtk::write_vtk;
 pub use vtk_parts::write_vtk_parts;
-pub use writer::{LogWriter, RunInfo, CHUNK_BYTES, POINT_STRIDE};
+pub use writer::{being_written, LogWriter, RunInfo, CHUNK_BYTES, POINT_STRIDE};

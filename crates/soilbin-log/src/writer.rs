@@ -51,6 +51,13 @@ fn stamp(time_s: f64) -> Timestamp {
     Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }
 
+/// Whether a run is writing the log at `path` now (it holds the log's lock: [`LogWriter::create`]).
+/// False for a missing file, a finished or killed run's log, and where the filesystem has no locks.
+pub fn being_written(path: &Path) -> bool {
+    File::open(path)
+        .is_ok_and(|f| matches!(f.try_lock_shared(), Err(std::fs::TryLockError::WouldBlock)))
+}
+
 /// Writes one run's MCAP log.
 pub struct LogWriter {
     path: PathBuf,
@@ -73,7 +80,28 @@ impl LogWriter {
             std::fs::create_dir_all(dir)
                 .map_err(|e| err(format!("cannot create its folder: {e}")))?;
         }
-        let file = File::create(path).map_err(|e| err(format!("cannot create it: {e}")))?;
+        let file = File::options()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .map_err(|e| err(format!("cannot create it: {e}")))?;
+        // held while the run writes (released when the file closes, or by the system when the
+        // process dies): a second run cannot write over this log, and a run that restarts from it
+        // can tell a log in progress from a finished one (`being_written`)
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(err(
+                    "another run is writing this log now: let it end, or write elsewhere (--out)"
+                        .into(),
+                ))
+            }
+            // a filesystem without locks: write unguarded, as before
+            Err(std::fs::TryLockError::Error(_)) => {}
+        }
+        file.set_len(0)
+            .map_err(|e| err(format!("cannot empty it: {e}")))?;
         let w = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Lz4))
             // small chunks: a run killed mid-write loses at most one chunk of messages

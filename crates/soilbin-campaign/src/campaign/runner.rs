@@ -94,7 +94,7 @@ fn waiting_lines<'a>(waiting: impl Iterator<Item = (&'a str, &'a Path)>) -> Stri
         .iter()
         .map(|(log, ids)| {
             format!(
-                "  waiting for {} (run it first): trials {}\n",
+                "  waiting for {} (run it first, or let its run end): trials {}\n",
                 log.display(),
                 ids.join(", ")
             )
@@ -102,12 +102,14 @@ fn waiting_lines<'a>(waiting: impl Iterator<Item = (&'a str, &'a Path)>) -> Stri
         .collect()
 }
 
-/// The log a trial restarts from, when it names one that is not there. A scene that does not load
+/// The log a trial restarts from, when it names one that is not there or that a run is still
+/// writing ([`soilbin_log::being_written`]). A scene that does not load
 /// is not judged here: its run reports why.
-fn missing_start(tdir: &Path) -> Option<PathBuf> {
+pub(crate) fn missing_start(tdir: &Path) -> Option<PathBuf> {
     let ls = soilbin_scene::load(&tdir.join("scene.ron")).ok()?;
     let log = ls.resolve(&ls.scene.start_from_log()?);
-    (!log.exists()).then_some(log)
+    // a bed still being settled is not there yet: its last checkpoint is not its end
+    (!log.exists() || soilbin_log::being_written(&log)).then_some(log)
 }
 
 /// Whether another process holds a trial's lock.

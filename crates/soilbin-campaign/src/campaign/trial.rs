@@ -145,6 +145,16 @@ pub fn run_trial_until(dir: &Path, index: usize, stop: &StopFlag) -> Result<Tria
     if let Some(r) = read_result(&tdir) {
         return Ok(TrialState::Done(r));
     }
+    if segments(&tdir).is_empty() {
+        if let Some(log) = super::runner::missing_start(&tdir) {
+            return Err(PlanError::Log(format!(
+                "trial {}: it starts from {}, which is not there yet or still being written: run \
+                 the trial once that log's run has ended",
+                manifest.trials[index].id,
+                log.display()
+            )));
+        }
+    }
     let _ = std::fs::remove_file(tdir.join("failed.json"));
     let (scene_path, resumed) = prepare(&tdir)?;
     let outcome = open_scene(&scene_path)
