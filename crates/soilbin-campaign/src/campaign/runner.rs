@@ -3,7 +3,7 @@
 //! resume), waiting (the log it restarts from is not there yet) or pending.
 
 use super::plan::Manifest;
-use super::trial::{read_result, run_trial_until, segments, TrialState};
+use super::trial::{missing_start, read_result, run_trial_until, segments, TrialState};
 use crate::error::PlanError;
 use soilbin_cosim::StopFlag;
 use std::fmt::Write as _;
@@ -100,16 +100,6 @@ fn waiting_lines<'a>(waiting: impl Iterator<Item = (&'a str, &'a Path)>) -> Stri
             )
         })
         .collect()
-}
-
-/// The log a trial restarts from, when it names one that is not there or that a run is still
-/// writing ([`soilbin_log::being_written`]). A scene that does not load
-/// is not judged here: its run reports why.
-pub(crate) fn missing_start(tdir: &Path) -> Option<PathBuf> {
-    let ls = soilbin_scene::load(&tdir.join("scene.ron")).ok()?;
-    let log = ls.resolve(&ls.scene.start_from_log()?);
-    // a bed still being settled is not there yet: its last checkpoint is not its end
-    (!log.exists() || soilbin_log::being_written(&log)).then_some(log)
 }
 
 /// Whether another process holds a trial's lock.

@@ -146,7 +146,7 @@ pub fn run_trial_until(dir: &Path, index: usize, stop: &StopFlag) -> Result<Tria
         return Ok(TrialState::Done(r));
     }
     if segments(&tdir).is_empty() {
-        if let Some(log) = super::runner::missing_start(&tdir) {
+        if let Some(log) = missing_start(&tdir) {
             return Err(PlanError::Log(format!(
                 "trial {}: it starts from {}, which is not there yet or still being written: run \
                  the trial once that log's run has ended",
@@ -205,6 +205,16 @@ pub fn run_trial_until(dir: &Path, index: usize, stop: &StopFlag) -> Result<Tria
     write_atomically(&tdir.join("result.json"), json.as_bytes())?;
     drop(lock);
     Ok(TrialState::Ran { result, resumed })
+}
+
+/// The log a trial restarts from, when it names one that is not there or that a run is still
+/// writing ([`soilbin_log::being_written`]). A scene that does not load
+/// is not judged here: its run reports why.
+pub(crate) fn missing_start(tdir: &Path) -> Option<PathBuf> {
+    let ls = soilbin_scene::load(&tdir.join("scene.ron")).ok()?;
+    let log = ls.resolve(&ls.scene.start_from_log()?);
+    // a bed still being settled is not there yet: its last checkpoint is not its end
+    (!log.exists() || soilbin_log::being_written(&log)).then_some(log)
 }
 
 /// The scene to run now: the trial's own, or a continuation from the last intact checkpoint of its
