@@ -19,6 +19,8 @@ bin=${SOILBIN:-target/release/soilbin}
 name=blade-$width-calibrated
 dir=runs/$name
 record=docs/data/$name
+# a signal to the script reaches its trials too: each ends its log in a checkpoint, to resume later
+trap 'pkill -TERM -f "campaign trial $dir --index" || true; exit 143' TERM INT
 [ -f "$dir/manifest.json" ] ||
   "$bin" campaign plan "scenes/validation/blade-$width-cases-calibrated.ron" --dir "$dir" --probe-steps 0
 [ -f "$record/manifest.json" ] && "$bin" campaign archive "$record" --to "$dir"
