@@ -11,15 +11,18 @@ mod pour;
 use pour::*;
 use std::path::Path;
 
-fn archive(dir: &Path, to: &Path) -> String {
-    let out = soilbin(&[
+fn archive_args<'a>(dir: &'a Path, to: &'a Path) -> [&'a str; 5] {
+    [
         "campaign",
         "archive",
         dir.to_str().unwrap(),
         "--to",
         to.to_str().unwrap(),
-    ]);
-    String::from_utf8_lossy(&out.stdout).to_string()
+    ]
+}
+
+fn archive(dir: &Path, to: &Path) -> String {
+    String::from_utf8_lossy(&soilbin(&archive_args(dir, to)).stdout).to_string()
 }
 
 fn status(dir: &Path) -> String {
@@ -102,13 +105,7 @@ fn the_record_grows_without_the_logs_and_is_never_overwritten() {
     v["responses"]["height"]["Ok"] = serde_json::json!(1.0);
     let tampered = serde_json::to_string(&v).unwrap();
     std::fs::write(&p, &tampered).unwrap();
-    let why = soilbin_fails(&[
-        "campaign",
-        "archive",
-        a.to_str().unwrap(),
-        "--to",
-        record.to_str().unwrap(),
-    ]);
+    let why = soilbin_fails(&archive_args(&a, &record));
     assert!(why.contains("trial 0001: its responses differ"), "{why}");
     assert_eq!(std::fs::read_to_string(&p).unwrap(), tampered);
 
@@ -124,13 +121,7 @@ fn the_record_grows_without_the_logs_and_is_never_overwritten() {
         "--probe-steps",
         "0",
     ]);
-    let why = soilbin_fails(&[
-        "campaign",
-        "archive",
-        other.to_str().unwrap(),
-        "--to",
-        record.to_str().unwrap(),
-    ]);
+    let why = soilbin_fails(&archive_args(&other, &record));
     assert!(
         why.contains("holds the record of another campaign"),
         "{why}"
