@@ -12,6 +12,14 @@
 //! ([`supports`]); the others run `evaluate` pair by pair. Whether a pair holds a contact is
 //! decided before it enters a batch ([`super::holds_contact`]), and a new or lost JKR root (no
 //! warm start, or the Newton steps fail) is found by the scalar closed form, lane by lane.
+//!
+//! The inputs reach the lanes without a round trip through memory lane by lane: the geometry
+//! ([`LaneGeometry`]) is computed in lanes, the histories ([`LaneHistory`]) are loaded straight
+//! from the pair list, and a batch whose four pairs share one [`PairParams`] (one soil: nearly
+//! every batch) takes its parameters splatted ([`Params::Shared`]); only a batch of mixed
+//! materials has them written lane by lane first ([`ContactBatch::set_params`]). A vector load of
+//! four values just written one by one waits for the stores to retire (the store buffer cannot
+//! forward them), which the shared path avoids.
 
 use super::lanes::{Lanes, V3, W};
 use super::{jkr, ContactLaw, FrictionCap, NormalModel, PairParams};
@@ -27,19 +35,28 @@ pub(crate) fn supports(law: &ContactLaw) -> bool {
     ) && !law.tensile_clamp
 }
 
-/// [`W`] contacts' inputs, lane by lane; after [`ContactBatch::evaluate`], their results.
+/// Where a batch's pair parameters come from.
+#[derive(Clone, Copy)]
+pub(crate) enum Params<'a> {
+    /// Every lane's pair has these.
+    Shared(&'a PairParams),
+    /// Lane by lane, as [`ContactBatch::set_params`] wrote them.
+    Mixed,
+}
+
+/// The JKR constants of a pair's normal model as lane values: (1 for JKR or 0 for Hertz, surface
+/// energy, √C, adhesion).
+#[inline(always)]
+fn normal_lanes(p: &PairParams) -> (f64, f64, f64, f64) {
+    match p.normal {
+        NormalModel::Jkr(j) => (1.0, j.surface_energy, j.sqrt_c, j.adhesion),
+        NormalModel::Hertz => (0.0, 0.0, 0.0, 0.0),
+    }
+}
+
+/// [`W`] pairs' parameters lane by lane (mixed batches), and the batch's results.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct ContactBatch {
-    n: [[f64; W]; 3],
-    delta: [f64; W],
-    r_eff: [f64; W],
-    m_eff: [f64; W],
-    lever_i: [f64; W],
-    lever_j: [f64; W],
-    v: [[f64; W]; 3],
-    spring: [[f64; W]; 3],
-    h_radius: [f64; W],
-    jkr_root: [f64; W],
     e_star: [f64; W],
     g_star: [f64; W],
     normal_damping: [f64; W],
@@ -51,6 +68,10 @@ pub(crate) struct ContactBatch {
     surface_energy: [f64; W],
     sqrt_c: [f64; W],
     adhesion: [f64; W],
+    /// Results: the new history (tangential spring, Hertz radius, JKR root).
+    spring: [[f64; W]; 3],
+    h_radius: [f64; W],
+    jkr_root: [f64; W],
     /// Results: force on i, torques on i and j, Standard rolling limits on i and j.
     pub force: [[f64; W]; 3],
     pub torque_i: [[f64; W]; 3],
@@ -70,41 +91,95 @@ pub(crate) struct LaneGeometry<L> {
     pub v_rel: V3<L>,
 }
 
-impl ContactBatch {
-    /// Lane `l`'s pair parameters and history (a contact that [`super::holds_contact`] accepted).
+/// Four pairs' histories (the lanes of [`PairHistory`]'s fields).
+pub(crate) struct LaneHistory<L> {
+    spring: V3<L>,
+    radius: L,
+    jkr_root: L,
+}
+
+impl<L: Lanes> LaneHistory<L> {
+    /// Lane l from `h[q[l]]`.
     #[inline(always)]
-    pub fn set_pair(&mut self, l: usize, p: &PairParams, h: &PairHistory) {
-        self.spring[0][l] = h.spring.x;
-        self.spring[1][l] = h.spring.y;
-        self.spring[2][l] = h.spring.z;
-        self.h_radius[l] = h.radius;
-        self.jkr_root[l] = h.jkr_root;
+    pub fn gather(h: &[PairHistory], q: &[usize; W]) -> Self {
+        let (a, b, c, d) = (&h[q[0]], &h[q[1]], &h[q[2]], &h[q[3]]);
+        let lanes = |f: fn(&PairHistory) -> f64| L::load(&[f(a), f(b), f(c), f(d)]);
+        LaneHistory {
+            spring: V3 {
+                x: lanes(|h| h.spring.x),
+                y: lanes(|h| h.spring.y),
+                z: lanes(|h| h.spring.z),
+            },
+            radius: lanes(|h| h.radius),
+            jkr_root: lanes(|h| h.jkr_root),
+        }
+    }
+}
+
+/// The pair parameters in lanes.
+struct LaneParams<L> {
+    e_star: L,
+    g_star: L,
+    normal_damping: L,
+    tangential_damping: L,
+    friction: L,
+    rolling_friction: L,
+    jkr: L,
+    surface_energy: L,
+    sqrt_c: L,
+    adhesion: L,
+}
+
+impl<L: Lanes> LaneParams<L> {
+    #[inline(always)]
+    fn new(params: Params, b: &ContactBatch) -> Self {
+        match params {
+            Params::Shared(p) => {
+                let (jkr, gamma, sqrt_c, adhesion) = normal_lanes(p);
+                LaneParams {
+                    e_star: L::splat(p.e_star),
+                    g_star: L::splat(p.g_star),
+                    normal_damping: L::splat(p.normal_damping_per_root),
+                    tangential_damping: L::splat(p.tangential_damping_per_root),
+                    friction: L::splat(p.friction),
+                    rolling_friction: L::splat(p.rolling_friction),
+                    jkr: L::splat(jkr),
+                    surface_energy: L::splat(gamma),
+                    sqrt_c: L::splat(sqrt_c),
+                    adhesion: L::splat(adhesion),
+                }
+            }
+            Params::Mixed => LaneParams {
+                e_star: L::load(&b.e_star),
+                g_star: L::load(&b.g_star),
+                normal_damping: L::load(&b.normal_damping),
+                tangential_damping: L::load(&b.tangential_damping),
+                friction: L::load(&b.friction),
+                rolling_friction: L::load(&b.rolling_friction),
+                jkr: L::load(&b.jkr),
+                surface_energy: L::load(&b.surface_energy),
+                sqrt_c: L::load(&b.sqrt_c),
+                adhesion: L::load(&b.adhesion),
+            },
+        }
+    }
+}
+
+impl ContactBatch {
+    /// Lane `l`'s pair parameters, for a batch evaluated with [`Params::Mixed`].
+    #[inline(always)]
+    pub fn set_params(&mut self, l: usize, p: &PairParams) {
         self.e_star[l] = p.e_star;
         self.g_star[l] = p.g_star;
         self.normal_damping[l] = p.normal_damping_per_root;
         self.tangential_damping[l] = p.tangential_damping_per_root;
         self.friction[l] = p.friction;
         self.rolling_friction[l] = p.rolling_friction;
-        let (jkr, gamma, sqrt_c, adhesion) = match p.normal {
-            NormalModel::Jkr(j) => (1.0, j.surface_energy, j.sqrt_c, j.adhesion),
-            NormalModel::Hertz => (0.0, 0.0, 0.0, 0.0),
-        };
+        let (jkr, gamma, sqrt_c, adhesion) = normal_lanes(p);
         self.jkr[l] = jkr;
         self.surface_energy[l] = gamma;
         self.sqrt_c[l] = sqrt_c;
         self.adhesion[l] = adhesion;
-    }
-
-    /// Every lane's geometry and kinematics.
-    #[inline(always)]
-    pub fn set_geometry<L: Lanes>(&mut self, g: &LaneGeometry<L>) {
-        g.normal.store(&mut self.n);
-        g.overlap.store(&mut self.delta);
-        g.r_eff.store(&mut self.r_eff);
-        g.m_eff.store(&mut self.m_eff);
-        g.lever_i.store(&mut self.lever_i);
-        g.lever_j.store(&mut self.lever_j);
-        g.v_rel.store(&mut self.v);
     }
 
     /// Lane `l`'s new history (tangential spring, Hertz radius, JKR root).
@@ -118,97 +193,121 @@ impl ContactBatch {
     }
 
     /// Evaluates the lanes as [`super::evaluate`] would, leaving the results and new histories in
-    /// place of the inputs; a lane whose `contact` is false computes nothing of use and must be
-    /// ignored (its root is not solved).
+    /// the batch; a lane whose `contact` is false computes nothing of use and must be ignored (its
+    /// root is not solved).
     #[inline(always)]
-    pub fn evaluate<L: Lanes>(&mut self, law: &ContactLaw, dt: f64, contact: [bool; W]) {
-        let s = self.roots::<L>(contact);
-        self.forces::<L>(law, dt, s);
+    pub fn evaluate<L: Lanes>(
+        &mut self,
+        law: &ContactLaw,
+        dt: f64,
+        contact: [bool; W],
+        (g, h, params): (&LaneGeometry<L>, &LaneHistory<L>, Params),
+    ) {
+        let p = LaneParams::new(params, self);
+        let s = roots(contact, g, h, &p);
+        self.forces(law, dt, g, h, &p, s);
     }
+}
 
-    /// √a of each JKR lane: [`jkr::contact_root_from`]'s Newton–Chebyshev steps in the lanes with
-    /// a root from last step, the closed form [`jkr::contact_radius`] in the others.
-    #[inline(always)]
-    fn roots<L: Lanes>(&self, contact: [bool; W]) -> [f64; W] {
-        let zero = L::splat(0.0);
-        let one = |c: bool| if c { 1.0 } else { 0.0 };
-        let on = L::load(&[
-            one(contact[0]),
-            one(contact[1]),
-            one(contact[2]),
-            one(contact[3]),
-        ]);
-        let on = on.gt(zero);
-        let jkr = L::load(&self.jkr).gt(zero) & on;
-        let s_prev = L::load(&self.jkr_root);
-        let (delta, r) = (L::load(&self.delta), L::load(&self.r_eff));
-        let k = L::splat(2.0) * L::load(&self.sqrt_c) * r;
-        let dr = delta * r;
-        let mut s = s_prev;
-        let mut active = jkr & s_prev.gt(zero);
-        let mut solved = !jkr & jkr;
-        for _ in 0..jkr::ROOT_ITERATIONS {
-            if !L::any(active) {
-                break;
-            }
-            let s2 = s * s;
-            let s3 = s2 * s;
-            let slope = L::splat(4.0) * s3 - k;
-            // a NaN or non-positive slope ends the lane's warm start (compares false)
-            let good = active & slope.gt(zero);
-            let inv = L::splat(1.0) / slope;
-            let u = (s3 * s - k * s - dr) * inv;
-            let cu = L::splat(6.0) * s2 * inv * u;
-            let small = cu.abs().le(L::splat(0.1));
-            let next = L::select(small, s - u * (L::splat(1.0) + cu), s - u);
-            s = L::select(good, next, s);
-            let tail = L::splat(2.0) * cu * cu * u.abs();
-            let converged = good & small & tail.le(L::splat(1e-16) * s);
-            solved = solved | converged;
-            active = good & !converged;
+/// √a of each JKR lane: [`jkr::contact_root_from`]'s Newton–Chebyshev steps in the lanes with a
+/// root from last step, the closed form [`jkr::contact_radius`] in the others.
+#[inline(always)]
+fn roots<L: Lanes>(
+    contact: [bool; W],
+    g: &LaneGeometry<L>,
+    h: &LaneHistory<L>,
+    p: &LaneParams<L>,
+) -> [f64; W] {
+    let zero = L::splat(0.0);
+    let one = |c: bool| if c { 1.0 } else { 0.0 };
+    let on = L::load(&[
+        one(contact[0]),
+        one(contact[1]),
+        one(contact[2]),
+        one(contact[3]),
+    ]);
+    let on = on.gt(zero);
+    let jkr = p.jkr.gt(zero) & on;
+    let s_prev = h.jkr_root;
+    let (delta, r) = (g.overlap, g.r_eff);
+    let k = L::splat(2.0) * p.sqrt_c * r;
+    let dr = delta * r;
+    let mut s = s_prev;
+    let mut active = jkr & s_prev.gt(zero);
+    let mut solved = !jkr & jkr;
+    for _ in 0..jkr::ROOT_ITERATIONS {
+        if !L::any(active) {
+            break;
         }
-        let mut out = [0.0; W];
-        s.store(&mut out);
-        let (jkr, solved) = (L::bools(jkr), L::bools(solved));
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let slope = L::splat(4.0) * s3 - k;
+        // a NaN or non-positive slope ends the lane's warm start (compares false)
+        let good = active & slope.gt(zero);
+        let inv = L::splat(1.0) / slope;
+        let u = (s3 * s - k * s - dr) * inv;
+        let cu = L::splat(6.0) * s2 * inv * u;
+        let small = cu.abs().le(L::splat(0.1));
+        let next = L::select(small, s - u * (L::splat(1.0) + cu), s - u);
+        s = L::select(good, next, s);
+        let tail = L::splat(2.0) * cu * cu * u.abs();
+        let converged = good & small & tail.le(L::splat(1e-16) * s);
+        solved = solved | converged;
+        active = good & !converged;
+    }
+    let mut out = [0.0; W];
+    s.store(&mut out);
+    let unsolved = L::bools(jkr & !solved);
+    if unsolved.contains(&true) {
+        let lanes = |v: L| {
+            let mut a = [0.0; W];
+            v.store(&mut a);
+            a
+        };
+        let (delta, r, gamma, e) = (
+            lanes(delta),
+            lanes(r),
+            lanes(p.surface_energy),
+            lanes(p.e_star),
+        );
         for l in 0..W {
-            if jkr[l] && !solved[l] {
-                out[l] = jkr::contact_radius(
-                    self.delta[l],
-                    self.r_eff[l],
-                    self.surface_energy[l],
-                    self.e_star[l],
-                )
-                .sqrt();
+            if unsolved[l] {
+                out[l] = jkr::contact_radius(delta[l], r[l], gamma[l], e[l]).sqrt();
             }
         }
-        out
     }
+    out
+}
 
+impl ContactBatch {
     /// The law's stages 1–5 on every lane, given the JKR roots `s` (see [`super::evaluate`]).
     #[inline(always)]
-    fn forces<L: Lanes>(&mut self, law: &ContactLaw, dt: f64, s: [f64; W]) {
+    fn forces<L: Lanes>(
+        &mut self,
+        law: &ContactLaw,
+        dt: f64,
+        g: &LaneGeometry<L>,
+        h: &LaneHistory<L>,
+        p: &LaneParams<L>,
+        s: [f64; W],
+    ) {
         let zero = L::splat(0.0);
-        let (delta, r, e) = (
-            L::load(&self.delta),
-            L::load(&self.r_eff),
-            L::load(&self.e_star),
-        );
-        let (n, v) = (V3::<L>::load(&self.n), V3::<L>::load(&self.v));
-        let jkr = L::load(&self.jkr).gt(zero);
-        let s_prev = L::load(&self.jkr_root);
+        let (delta, r, e) = (g.overlap, g.r_eff, p.e_star);
+        let (n, v) = (g.normal, g.v_rel);
+        let jkr = p.jkr.gt(zero);
+        let s_prev = h.jkr_root;
 
         // 1. normal elastic: Hertz radius; JKR forces on the root, or Hertz
         let radius = L::select(delta.gt(zero), (r * delta).sqrt(), zero);
         let s = L::load(&s);
         let a = s * s;
-        let sqrt_c = L::load(&self.sqrt_c);
+        let sqrt_c = p.sqrt_c;
         let repulsive = L::splat(4.0 / 3.0) * e * a * (L::splat(2.0) * sqrt_c * s + delta);
-        let f_jkr = repulsive - L::load(&self.adhesion) * a * s;
+        let f_jkr = repulsive - p.adhesion * a * s;
         let load_jkr = match law.friction_cap {
             FrictionCap::Repulsive => repulsive,
             FrictionCap::PullOffShifted => {
-                let gamma = L::load(&self.surface_energy);
-                (f_jkr + L::splat(6.0 * std::f64::consts::PI) * gamma * r).abs()
+                (f_jkr + L::splat(6.0 * std::f64::consts::PI) * p.surface_energy * r).abs()
             }
         };
         let f_hertz = L::splat(4.0 / 3.0) * e * radius * delta;
@@ -217,18 +316,18 @@ impl ContactBatch {
 
         // 2. normal damping; 3. friction load
         let v_n = v.dot(n);
-        let root_am = (radius * L::load(&self.m_eff)).sqrt();
-        let f_n = f_elastic - L::load(&self.normal_damping) * root_am * v_n;
+        let root_am = (radius * g.m_eff).sqrt();
+        let f_n = f_elastic - p.normal_damping * root_am * v_n;
         let load = L::select(jkr, load_jkr, f_n.abs());
 
         // 4. tangential spring, rotated into the plane, with the Coulomb cap
-        let h_radius = L::load(&self.h_radius);
-        let mut xi = V3::<L>::load(&self.spring);
+        let h_radius = h.radius;
+        let mut xi = h.spring;
         if law.tangential.rescale_on_unloading {
             let shrinks = radius.lt(h_radius) & h_radius.gt(zero);
             xi = V3::select(shrinks, xi.scale(radius / h_radius), xi);
         }
-        let s_t = L::splat(8.0) * L::load(&self.g_star) * radius;
+        let s_t = L::splat(8.0) * p.g_star * radius;
         let v_t = v - n.scale(v_n);
         let hn = xi.dot(n);
         let proj = xi - n.scale(hn);
@@ -239,10 +338,10 @@ impl ContactBatch {
             V3::splat(zero),
         );
         let xi = V3::select(hn.eq(zero), xi, rotated) + v_t.scale(L::splat(dt));
-        let damping = L::load(&self.tangential_damping) * root_am;
+        let damping = p.tangential_damping * root_am;
         let f = xi.scale(-s_t) - v_t.scale(damping);
         let f2 = f.dot(f);
-        let limit = L::load(&self.friction) * load;
+        let limit = p.friction * load;
         let over = f2.gt(limit * limit);
         let slides = over & limit.gt(zero) & f2.gt(zero);
         let capped = f.scale(limit / f2.sqrt());
@@ -257,7 +356,7 @@ impl ContactBatch {
 
         // the force, and the tangential force's torques
         let arm = n.cross(f_t);
-        let (li, lj) = (L::load(&self.lever_i), L::load(&self.lever_j));
+        let (li, lj) = (g.lever_i, g.lever_j);
         (n.scale(f_n) + f_t).store(&mut self.force);
         arm.scale(-li).store(&mut self.torque_i);
         arm.scale(-lj).store(&mut self.torque_j);
@@ -266,7 +365,7 @@ impl ContactBatch {
         jkr_root.store(&mut self.jkr_root);
 
         // 5. Standard rolling: the limits, where the pair has rolling friction
-        let mu_r = L::load(&self.rolling_friction);
+        let mu_r = p.rolling_friction;
         let rolls = mu_r.gt(zero);
         L::select(rolls, mu_r * load * li, zero).store(&mut self.rolling_i);
         L::select(rolls, mu_r * load * lj, zero).store(&mut self.rolling_j);

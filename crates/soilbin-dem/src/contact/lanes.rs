@@ -79,14 +79,6 @@ impl<L: Lanes> V3<L> {
         }
     }
     #[inline(always)]
-    pub fn load(a: &[[f64; W]; 3]) -> Self {
-        V3 {
-            x: L::load(&a[0]),
-            y: L::load(&a[1]),
-            z: L::load(&a[2]),
-        }
-    }
-    #[inline(always)]
     pub fn store(self, a: &mut [[f64; W]; 3]) {
         self.x.store(&mut a[0]);
         self.y.store(&mut a[1]);

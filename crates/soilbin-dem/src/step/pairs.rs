@@ -1,11 +1,11 @@
 //! Stage 3a, the pair forces, row by row.
 
 use super::*;
-use crate::contact::batch::{self, ContactBatch, LaneGeometry};
+use crate::contact::batch::{self, ContactBatch, LaneGeometry, LaneHistory};
 #[cfg(target_arch = "x86_64")]
 use crate::contact::lanes::Avx;
 use crate::contact::lanes::{gather, Lanes, Portable, V3, W};
-use crate::contact::{holds_contact, PairKernel};
+use crate::contact::{holds_contact, PairKernel, PairParams};
 
 /// How a block of rows is evaluated: the [`PairKernel`] resolved against the law and the CPU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -325,6 +325,7 @@ impl PairRows<'_> {
         let [delta, r_min, r_eff] = lanes;
         // the contact test and the peak, lane by lane in pair order
         let mut contact = [false; W];
+        let mut params: [Option<&PairParams>; W] = [None; W];
         for l in 0..count {
             let h = &mut b.history[q[l]];
             if out_of_reach[l] {
@@ -341,20 +342,31 @@ impl PairRows<'_> {
                     index: base + q[l],
                 };
             }
-            let params = ctx.table.get(p.material[fi[l]], p.material[sj[l]]);
-            if !holds_contact(ctx.law, params, delta[l], r_eff[l], h.jkr_root) {
+            let params_l = ctx.table.get(p.material[fi[l]], p.material[sj[l]]);
+            if !holds_contact(ctx.law, params_l, delta[l], r_eff[l], h.jkr_root) {
                 *h = PairHistory::default();
                 b.out[q[l]] = PairOutput::default();
                 continue;
             }
             contact[l] = true;
-            batch.set_pair(l, params, h);
+            params[l] = Some(params_l);
         }
-        if !contact.contains(&true) {
+        let Some(first) = params.iter().flatten().next() else {
             return;
-        }
-        batch.set_geometry(&g);
-        batch.evaluate::<L>(ctx.law, ctx.history_dt, contact);
+        };
+        let shared = params.iter().flatten().all(|p| std::ptr::eq(*p, *first));
+        let params = if shared {
+            batch::Params::Shared(first)
+        } else {
+            for (l, p) in params.iter().enumerate() {
+                if let Some(p) = p {
+                    batch.set_params(l, p);
+                }
+            }
+            batch::Params::Mixed
+        };
+        let h = LaneHistory::gather(b.history, &q);
+        batch.evaluate::<L>(ctx.law, ctx.history_dt, contact, (&g, &h, params));
         let v3 = |a: &[[f64; W]; 3], l: usize| DVec3::new(a[0][l], a[1][l], a[2][l]);
         for l in 0..count {
             if !contact[l] {
