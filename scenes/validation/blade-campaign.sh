@@ -3,7 +3,7 @@
 # record: the campaign planned (or found) in runs/, the results already recorded in docs/data/ merged
 # into it, the beds of the seeds asked for settled where missing (the same scene and seed settle to
 # the same bits), then those seeds' trials not yet done, cheapest first (fewest steps: the fastest
-# pulls), JOBS at once on one thread each, each finished trial archived into the record at once
+# pulls; at one speed the shallowest), JOBS at once on one thread each, each finished trial archived into the record at once
 # (`soilbin campaign archive`, logs left out). A session that ends part-way loses only the trials
 # running then; commit docs/data/ to keep the rest.
 # usage: scenes/validation/blade-campaign.sh WIDTH_MM SEED... [JOBS=2 SOILBIN=target/release/soilbin]
@@ -31,7 +31,7 @@ for s in $seeds; do
   [ -f "$bed" ] || { "$bin" run scenes/validation/blade-bed-calibrated.ron --set "seed=$s" \
     --threads "$jobs" --quiet --out "$part" && mv "$part" "$bed"; }
 done
-# the asked seeds' trials without a result, fewest steps first (the pull's end time)
+# the asked seeds' trials without a result, cheapest first (the pull's end time, then the depth)
 todo=$(python3 - "$dir" $seeds <<'PY'
 import json, os, re, sys
 d, seeds = sys.argv[1], {int(s) for s in sys.argv[2:]}
@@ -42,8 +42,9 @@ for t in m["trials"]:
     if t["seed"] not in seeds or os.path.exists(os.path.join(tdir, "result.json")):
         continue
     end = float(re.search(r"end: ([0-9.e+-]+)", open(os.path.join(tdir, "scene.ron")).read()).group(1))
-    rows.append((end, t["index"]))
-print(" ".join(str(i) for _, i in sorted(rows)))
+    # at one end time the deeper blade costs more (more soil moves): shallowest first
+    rows.append((end, -t["values"][0], t["index"]))
+print(" ".join(str(i) for *_, i in sorted(rows)))
 PY
 )
 echo "$(date +%T) trials to run: ${todo:-none}"
