@@ -19,8 +19,11 @@ bin=${SOILBIN:-target/release/soilbin}
 name=blade-$width-calibrated
 dir=runs/$name
 record=docs/data/$name
-# a signal to the script reaches its trials too: each ends its log in a checkpoint, to resume later
-trap 'pkill -TERM -f "campaign trial $dir --index" || true; exit 143' TERM INT
+# a signal to the script reaches its trials too: each ends its log in a checkpoint, to resume later.
+# The long steps run in the background under `wait`, which a trapped signal interrupts (bash runs a
+# trap only once a foreground command has ended: the whole queue of trials).
+child=
+trap 'kill -TERM $child 2>/dev/null; pkill -TERM -f "campaign trial $dir --index" || true; exit 143' TERM INT
 [ -f "$dir/manifest.json" ] ||
   "$bin" campaign plan "scenes/validation/blade-$width-cases-calibrated.ron" --dir "$dir" --probe-steps 0
 [ -f "$record/manifest.json" ] && "$bin" campaign archive "$record" --to "$dir"
@@ -28,8 +31,12 @@ mkdir -p out/validation
 for s in $seeds; do
   bed=out/validation/blade-bed-calibrated-$s.mcap
   part=out/validation/.settling-$s.mcap   # renamed once whole, so no trial starts from half a bed
-  [ -f "$bed" ] || { "$bin" run scenes/validation/blade-bed-calibrated.ron --set "seed=$s" \
-    --threads "$jobs" --quiet --out "$part" && mv "$part" "$bed"; }
+  if [ ! -f "$bed" ]; then
+    "$bin" run scenes/validation/blade-bed-calibrated.ron --set "seed=$s" \
+      --threads "$jobs" --quiet --out "$part" &
+    child=$!
+    wait $child && mv "$part" "$bed"
+  fi
 done
 # the asked seeds' trials without a result, cheapest first (the pull's end time, then the depth)
 todo=$(python3 - "$dir" $seeds <<'PY'
@@ -52,5 +59,7 @@ export bin dir record
 printf '%s\n' $todo | xargs -r -P "$jobs" -I{} sh -c '
   RAYON_NUM_THREADS=1 "$bin" campaign trial "$dir" --index {}
   flock "$dir/.archive.lock" "$bin" campaign archive "$dir" --to "$record"
-' || true
+' &
+child=$!
+wait $child || true
 "$bin" campaign status "$dir" | tail -1
