@@ -324,7 +324,6 @@ impl PairRows<'_> {
         r_eff.store(&mut lanes[2]);
         let [delta, r_min, r_eff] = lanes;
         // the contact test and the peak, lane by lane in pair order
-        let mut contact = [false; W];
         let mut params: [Option<&PairParams>; W] = [None; W];
         for l in 0..count {
             let h = &mut b.history[q[l]];
@@ -348,12 +347,12 @@ impl PairRows<'_> {
                 b.out[q[l]] = PairOutput::default();
                 continue;
             }
-            contact[l] = true;
             params[l] = Some(params_l);
         }
         let Some(first) = params.iter().flatten().next() else {
             return;
         };
+        let contact = params.map(|p| p.is_some());
         let shared = params.iter().flatten().all(|p| std::ptr::eq(*p, *first));
         let params = if shared {
             batch::Params::Shared(first)
