@@ -16,10 +16,10 @@
 //! The inputs reach the lanes without a round trip through memory lane by lane: the geometry
 //! ([`LaneGeometry`]) is computed in lanes, the histories ([`LaneHistory`]) are loaded straight
 //! from the pair list, and a batch whose four pairs share one [`PairParams`] (one soil: nearly
-//! every batch) takes its parameters splatted ([`Params::Shared`]); only a batch of mixed
-//! materials has them written lane by lane first ([`ContactBatch::set_params`]). A vector load of
-//! four values just written one by one waits for the stores to retire (the store buffer cannot
-//! forward them), which the shared path avoids.
+//! every batch) takes its parameters splatted ([`Params::Shared`]); a batch of mixed materials
+//! loads each field from its four pairs' parameters ([`Params::Mixed`]). A vector load of four
+//! values just written one by one waits for the stores to retire (the store buffer cannot
+//! forward them); neither path makes one.
 
 use super::lanes::{Lanes, V3, W};
 use super::{jkr, ContactLaw, FrictionCap, NormalModel, PairParams};
@@ -40,8 +40,8 @@ pub(crate) fn supports(law: &ContactLaw) -> bool {
 pub(crate) enum Params<'a> {
     /// Every lane's pair has these.
     Shared(&'a PairParams),
-    /// Lane by lane, as [`ContactBatch::set_params`] wrote them.
-    Mixed,
+    /// Lane by lane (the lanes that hold no contact repeat a lane that does).
+    Mixed([&'a PairParams; W]),
 }
 
 /// The JKR constants of a pair's normal model as lane values: (1 for JKR or 0 for Hertz, surface
@@ -54,20 +54,9 @@ fn normal_lanes(p: &PairParams) -> (f64, f64, f64, f64) {
     }
 }
 
-/// [`W`] pairs' parameters lane by lane (mixed batches), and the batch's results.
+/// The results of a batch of [`W`] contacts.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct ContactBatch {
-    e_star: [f64; W],
-    g_star: [f64; W],
-    normal_damping: [f64; W],
-    tangential_damping: [f64; W],
-    friction: [f64; W],
-    rolling_friction: [f64; W],
-    /// 1 for a JKR pair, 0 for Hertz.
-    jkr: [f64; W],
-    surface_energy: [f64; W],
-    sqrt_c: [f64; W],
-    adhesion: [f64; W],
     /// Results: the new history (tangential spring, Hertz radius, JKR root).
     spring: [[f64; W]; 3],
     h_radius: [f64; W],
@@ -132,56 +121,34 @@ struct LaneParams<L> {
 
 impl<L: Lanes> LaneParams<L> {
     #[inline(always)]
-    fn new(params: Params, b: &ContactBatch) -> Self {
+    fn new(params: Params) -> Self {
         match params {
-            Params::Shared(p) => {
-                let (jkr, gamma, sqrt_c, adhesion) = normal_lanes(p);
-                LaneParams {
-                    e_star: L::splat(p.e_star),
-                    g_star: L::splat(p.g_star),
-                    normal_damping: L::splat(p.normal_damping_per_root),
-                    tangential_damping: L::splat(p.tangential_damping_per_root),
-                    friction: L::splat(p.friction),
-                    rolling_friction: L::splat(p.rolling_friction),
-                    jkr: L::splat(jkr),
-                    surface_energy: L::splat(gamma),
-                    sqrt_c: L::splat(sqrt_c),
-                    adhesion: L::splat(adhesion),
-                }
-            }
-            Params::Mixed => LaneParams {
-                e_star: L::load(&b.e_star),
-                g_star: L::load(&b.g_star),
-                normal_damping: L::load(&b.normal_damping),
-                tangential_damping: L::load(&b.tangential_damping),
-                friction: L::load(&b.friction),
-                rolling_friction: L::load(&b.rolling_friction),
-                jkr: L::load(&b.jkr),
-                surface_energy: L::load(&b.surface_energy),
-                sqrt_c: L::load(&b.sqrt_c),
-                adhesion: L::load(&b.adhesion),
-            },
+            Params::Shared(p) => Self::from(|f: fn(&PairParams) -> f64| L::splat(f(p))),
+            Params::Mixed(p) => Self::from(|f: fn(&PairParams) -> f64| {
+                L::load(&[f(p[0]), f(p[1]), f(p[2]), f(p[3])])
+            }),
+        }
+    }
+
+    /// Each parameter's lanes from `lanes`, which reads one field of each lane's pair.
+    #[inline(always)]
+    fn from(lanes: impl Fn(fn(&PairParams) -> f64) -> L) -> Self {
+        LaneParams {
+            e_star: lanes(|p| p.e_star),
+            g_star: lanes(|p| p.g_star),
+            normal_damping: lanes(|p| p.normal_damping_per_root),
+            tangential_damping: lanes(|p| p.tangential_damping_per_root),
+            friction: lanes(|p| p.friction),
+            rolling_friction: lanes(|p| p.rolling_friction),
+            jkr: lanes(|p| normal_lanes(p).0),
+            surface_energy: lanes(|p| normal_lanes(p).1),
+            sqrt_c: lanes(|p| normal_lanes(p).2),
+            adhesion: lanes(|p| normal_lanes(p).3),
         }
     }
 }
 
 impl ContactBatch {
-    /// Lane `l`'s pair parameters, for a batch evaluated with [`Params::Mixed`].
-    #[inline(always)]
-    pub fn set_params(&mut self, l: usize, p: &PairParams) {
-        self.e_star[l] = p.e_star;
-        self.g_star[l] = p.g_star;
-        self.normal_damping[l] = p.normal_damping_per_root;
-        self.tangential_damping[l] = p.tangential_damping_per_root;
-        self.friction[l] = p.friction;
-        self.rolling_friction[l] = p.rolling_friction;
-        let (jkr, gamma, sqrt_c, adhesion) = normal_lanes(p);
-        self.jkr[l] = jkr;
-        self.surface_energy[l] = gamma;
-        self.sqrt_c[l] = sqrt_c;
-        self.adhesion[l] = adhesion;
-    }
-
     /// Lane `l`'s new history (tangential spring, Hertz radius, JKR root).
     #[inline(always)]
     pub fn history(&self, l: usize) -> PairHistory {
@@ -203,7 +170,7 @@ impl ContactBatch {
         contact: [bool; W],
         (g, h, params): (&LaneGeometry<L>, &LaneHistory<L>, Params),
     ) {
-        let p = LaneParams::new(params, self);
+        let p = LaneParams::new(params);
         let s = roots(contact, g, h, &p);
         self.forces(law, dt, g, h, &p, s);
     }

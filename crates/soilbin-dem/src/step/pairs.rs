@@ -357,12 +357,7 @@ impl PairRows<'_> {
         let params = if shared {
             batch::Params::Shared(first)
         } else {
-            for (l, p) in params.iter().enumerate() {
-                if let Some(p) = p {
-                    batch.set_params(l, p);
-                }
-            }
-            batch::Params::Mixed
+            batch::Params::Mixed(params.map(|p| p.unwrap_or(first)))
         };
         let h = LaneHistory::gather(b.history, &q);
         batch.evaluate::<L>(ctx.law, ctx.history_dt, contact, (&g, &h, params));
