@@ -1,11 +1,11 @@
-//! `soilbin campaign …`: plan, run, trial, submit, status, analyse, archive, verify.
+//! `soilbin campaign …`: plan, run, trial, submit, status, analyse, archive, rescore, verify.
 
 use crate::CliError;
 use clap::Subcommand;
 use soilbin_campaign::campaign::slurm::{submit, write_script, SlurmOptions};
 use soilbin_campaign::campaign::{
     analysis::analyse, archive, load_campaign_file, plan, plan::preflight, refine::verify_round,
-    run_all, run_trial_until, status,
+    rescore::rescore, run_all, run_trial_until, status,
 };
 use std::path::PathBuf;
 
@@ -107,6 +107,12 @@ pub enum Action {
         #[arg(long)]
         to: PathBuf,
     },
+    /// Read the finished trials' responses again from their logs with this build (where a
+    /// response's reading was corrected): a result that changes is rewritten and says so.
+    Rescore {
+        /// The campaign directory.
+        dir: PathBuf,
+    },
     /// Add a verification round with fresh seeds at the calibrated point; a finished round that
     /// failed its test first joins the design (the fit refined with it) and the point is found again.
     Verify {
@@ -170,6 +176,7 @@ pub fn campaign(action: Action) -> Result<(), CliError> {
         Action::Archive { dir, to } => {
             println!("{}", archive(&dir, &to).map_err(CliError::failed)?.report());
         }
+        Action::Rescore { dir } => print!("{}", rescore(&dir).map_err(CliError::failed)?.report()),
         Action::Verify { dir, seeds } => {
             let round = verify_round(&dir, seeds).map_err(CliError::input)?;
             print!("{}", round.report(&dir));
@@ -185,11 +192,7 @@ fn run(
     retry_failed: bool,
     quiet: bool,
 ) -> Result<(), CliError> {
-    let jobs = jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let jobs = jobs.unwrap_or_else(soilbin_campaign::campaign::runner::cores);
     let bar = crate::progress_bar(quiet, "trials");
     let s = run_all(
         dir,

@@ -127,3 +127,69 @@ fn the_record_grows_without_the_logs_and_is_never_overwritten() {
         "{why}"
     );
 }
+
+#[test]
+fn a_response_read_again_from_the_logs_replaces_the_record_of_the_same_run() {
+    let root = temp_dir("rescore");
+    let (a, _) = planned_twice(&root, "a", "b");
+    let record = root.join("record");
+    for k in ["0", "1"] {
+        soilbin(&["campaign", "trial", a.to_str().unwrap(), "--index", k]);
+    }
+    // trial 1 as an older build read it: another height from the same logs
+    let good = result(&a, 1);
+    let p = a.join("trials/0001/result.json");
+    let mut old = good.clone();
+    old["responses"]["height"]["Ok"] = serde_json::json!(0.5);
+    std::fs::write(&p, serde_json::to_string(&old).unwrap()).unwrap();
+    archive(&a, &record);
+    assert_eq!(result(&record, 1), old);
+
+    let args = |d: &Path| ["campaign", "rescore", d.to_str().unwrap()].map(str::to_string);
+    let run = |d: &Path| {
+        let out = soilbin(&args(d).each_ref().map(String::as_str));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let report = run(&a);
+    assert!(
+        report.contains("trial 0001 height: 5.000000e-1 -> "),
+        "{report}"
+    );
+    assert!(
+        report.contains("2 trials read again from their logs, 1 rewritten (1 responses changed)"),
+        "{report}"
+    );
+    let now = result(&a, 1);
+    assert_eq!(now["responses"], good["responses"], "the logs' reading");
+    assert!(now["rescored_by"].is_string(), "{now}");
+    assert_eq!(
+        (&now["wall_s"], &now["segments"]),
+        (&good["wall_s"], &good["segments"])
+    );
+    assert_eq!(result(&a, 0), {
+        let r = result(&a, 0);
+        assert!(r.get("rescored_by").is_none(), "unchanged: not rewritten");
+        r
+    });
+
+    // archived again, the same run read again replaces the record's reading
+    let again = archive(&a, &record);
+    assert!(
+        again.contains("(0 added now, 1 read again and replaced)"),
+        "{again}"
+    );
+    assert_eq!(result(&record, 1), now);
+    // the record has no logs: its results are kept as they are
+    let report = run(&record);
+    assert!(
+        report.contains("0 trials read again") && report.contains("2 without logs"),
+        "{report}"
+    );
+    // a different reading that is not the same run's is still refused
+    let mut other = now.clone();
+    other["wall_s"] = serde_json::json!(1.0);
+    other["responses"]["height"]["Ok"] = serde_json::json!(0.25);
+    std::fs::write(&p, serde_json::to_string(&other).unwrap()).unwrap();
+    let why = soilbin_fails(&archive_args(&a, &record));
+    assert!(why.contains("trial 0001: its responses differ"), "{why}");
+}

@@ -46,11 +46,7 @@ pub fn run_campaign(
     let runner = match slurm {
         Some(o) => Runner::Slurm(o),
         None => Runner::Here {
-            jobs: d.jobs.unwrap_or_else(|| {
-                std::thread::available_parallelism()
-                    .map(|n| n.get())
-                    .unwrap_or(1)
-            }),
+            jobs: d.jobs.unwrap_or_else(crate::campaign::runner::cores),
         },
     };
     let plan = Plan {

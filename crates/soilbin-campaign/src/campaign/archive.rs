@@ -12,7 +12,8 @@
 //! again from the same file (on another machine, from another checkout) adds its results to the
 //! same record. A folder holding another campaign (other trials, parameters or responses) is
 //! refused, and so is a trial whose recorded responses differ from the new ones: the record is
-//! never overwritten.
+//! never overwritten — except by the same run's responses read again from its logs by a later
+//! build (`campaign rescore`: the same segments, wall time and build, [`super::rescore`]).
 
 use super::plan::{write_atomically, Manifest};
 use super::trial::read_result;
@@ -31,6 +32,8 @@ pub struct Archived {
     pub results: usize,
     /// Of those, added by this call.
     pub added: usize,
+    /// Of those, the record's result replaced by the same run's responses read again.
+    pub replaced: usize,
     /// Trials recorded as failed (`failed.json`).
     pub failed: usize,
     /// Trials with neither: their scenes are in the record, to be run.
@@ -43,11 +46,15 @@ impl Archived {
     /// A line for people.
     pub fn report(&self) -> String {
         format!(
-            "{}: {} trials with a result ({} added now), {} failed, {} to run; {:.1} MB of logs \
+            "{}: {} trials with a result ({} added now{}), {} failed, {} to run; {:.1} MB of logs \
              and checkpoints left out",
             self.to.display(),
             self.results,
             self.added,
+            match self.replaced {
+                0 => String::new(),
+                k => format!(", {k} read again and replaced"),
+            },
             self.failed,
             self.pending,
             self.left_out_bytes as f64 / 1e6
@@ -91,11 +98,15 @@ pub fn archive(dir: &Path, to: &Path) -> Result<Archived, PlanError> {
         );
         create(&into)?;
         let (new, old) = (read_result(&from), read_result(&into));
+        let mut replace = false;
         if let (Some(n), Some(o)) = (&new, &old) {
-            if n.responses != o.responses {
+            // the same run read again by a later build (`campaign rescore`) replaces its reading
+            replace = n.responses != o.responses && n.rescored_by.is_some() && n.same_run(o);
+            if n.responses != o.responses && !replace {
                 return Err(PlanError::Archive(format!(
                     "trial {}: its responses differ from those recorded in {} (another build, or \
-                     another bed?): archive into a new folder, or remove the trial's record first",
+                     another bed?) and are not the same run read again (`campaign rescore`): \
+                     archive into a new folder, or remove the trial's record first",
                     t.id,
                     into.display()
                 )));
@@ -113,12 +124,13 @@ pub fn archive(dir: &Path, to: &Path) -> Result<Archived, PlanError> {
         }
         for name in TRIAL_RECORD {
             let target = into.join(name);
-            // a recorded outcome stands; the scene is copied once
-            if !target.exists() {
+            // a recorded outcome stands, unless re-read; the scene is copied once
+            if !target.exists() || (replace && name == "result.json") {
                 copy_if_present(&from.join(name), &target)?;
             }
         }
         done.added += usize::from(new.is_some() && old.is_none());
+        done.replaced += usize::from(replace);
         if read_result(&into).is_some() {
             done.results += 1;
         } else if into.join("failed.json").exists() {

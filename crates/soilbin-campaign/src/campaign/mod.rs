@@ -9,7 +9,7 @@
 //!
 //! The rooms: [`file`] (the campaign file), [`design`] (where the points go), [`plan`] (trial scenes
 //! and the manifest), [`trial`] (one trial: lock, resume, responses), [`runner`] (this machine, and
-//! the status), [`slurm`] (job arrays), [`archive`] (the record without the logs), [`responses`] (numbers from logs; [`shear`] for the shear box), [`analysis`] ([`mohr`]
+//! the status), [`slurm`] (job arrays), [`archive`] (the record without the logs), [`rescore`] (the responses read again), [`responses`] (numbers from logs; [`shear`] for the shear box, [`surface`] for a bed's height), [`analysis`] ([`mohr`]
 //! for the Mohr–Coulomb envelope; [`inversion`] and [`gp`] for the calibration's surrogates; [`refine`]
 //! for its verification rounds).
 
@@ -27,11 +27,13 @@ pub mod mohr;
 pub mod plan;
 pub mod profile;
 pub mod refine;
+pub mod rescore;
 pub mod responses;
 pub mod runner;
 pub mod shear;
 pub mod slurm;
 pub mod stats;
+pub mod surface;
 pub mod trial;
 
 pub use archive::{archive, Archived};

@@ -8,6 +8,7 @@
 //! those of the same trial run straight through.
 
 use super::shear::{ShearArea, ShearBox, ShearRead};
+use super::surface::bed_height;
 use serde::{Deserialize, Serialize};
 use soilbin_cosim::repose::{measure, ReposeError, ReposeOptions, Sphere};
 use soilbin_log::{FrameError, LogError, Message};
@@ -74,9 +75,11 @@ pub enum ResponseDef {
         #[serde(default)]
         first: bool,
     },
-    /// The bed's surface height (m): over square cells of two mean diameters, the mean of the highest
-    /// sphere top in each occupied cell, last frame (the first with `first: true`: a restarted
-    /// bed before the tool disturbs it), within an optional xy rectangle.
+    /// The bed's surface height (m): over square columns of about two mean diameters that tile the
+    /// rectangle in whole cells ([`super::surface`]), the mean of the highest sphere top in each
+    /// occupied one; last frame (the first with `first: true`: a restarted bed before the tool
+    /// disturbs it), within an optional xy rectangle (where a side is not given, the spheres'
+    /// centres bound it).
     BedHeight {
         /// Lower xy corner (m), default unbounded.
         #[serde(default)]
@@ -543,30 +546,4 @@ fn last_spheres(logs: &TrialLogs) -> Result<Vec<Sphere>, ResponseError> {
         .last_frame()
         .ok_or(ResponseError::NoFrame(PathBuf::new()))?;
     Ok(frame_spheres(frame)?)
-}
-
-/// The mean over square cells of two mean diameters of the highest sphere top in each occupied cell.
-fn bed_height(s: &[Sphere], min: Option<(f64, f64)>, max: Option<(f64, f64)>) -> Option<f64> {
-    let within = |x: f64, y: f64| {
-        min.is_none_or(|m| x >= m.0 && y >= m.1) && max.is_none_or(|m| x <= m.0 && y <= m.1)
-    };
-    let chosen: Vec<&Sphere> = s
-        .iter()
-        .filter(|p| within(p.position.x, p.position.y))
-        .collect();
-    if chosen.is_empty() {
-        return None;
-    }
-    let cell = 4.0 * chosen.iter().map(|p| p.radius).sum::<f64>() / chosen.len() as f64;
-    let mut tops: std::collections::BTreeMap<(i64, i64), f64> = Default::default();
-    for p in chosen {
-        let key = (
-            (p.position.x / cell).floor() as i64,
-            (p.position.y / cell).floor() as i64,
-        );
-        let top = p.position.z + p.radius;
-        let e = tops.entry(key).or_insert(f64::NEG_INFINITY);
-        *e = e.max(top);
-    }
-    Some(tops.values().sum::<f64>() / tops.len() as f64)
 }

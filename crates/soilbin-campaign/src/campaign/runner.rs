@@ -217,6 +217,13 @@ impl RunSummary {
     }
 }
 
+/// The cores this machine offers (one when it cannot tell): trials at once where none is asked.
+pub fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
 /// Runs every trial of the campaign in `dir` that is not done, `jobs` at once; failed trials are run
 /// again only with `retry_failed`. `progress` hears (trials finished, trials in all). Raising `stop`
 /// (from a signal handler) stops the running trials at their next step, each log ending in a
@@ -269,9 +276,7 @@ pub fn run_some(
                 && (retry_failed || !matches!(s, Standing::Failed(_)))
         })
         .collect();
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let cores = cores();
     let at_once = jobs.max(1).min(todo.len().max(1));
     let threads = (cores / at_once).max(1);
     let next = AtomicUsize::new(0);

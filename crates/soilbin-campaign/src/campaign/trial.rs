@@ -35,6 +35,37 @@ pub struct TrialResult {
     pub version: String,
     /// Its commit, when known.
     pub git_commit: Option<String>,
+    /// The build that read the responses again from the logs ([`super::rescore`]), when one did:
+    /// its version and commit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rescored_by: Option<String>,
+}
+
+impl TrialResult {
+    /// Whether `other` records the same run: the same trial, segments, wall time and build.
+    pub fn same_run(&self, other: &TrialResult) -> bool {
+        (
+            self.index,
+            &self.segments,
+            self.wall_s,
+            &self.version,
+            &self.git_commit,
+        ) == (
+            other.index,
+            &other.segments,
+            other.wall_s,
+            &other.version,
+            &other.git_commit,
+        )
+    }
+}
+
+/// This build, as [`TrialResult::rescored_by`] names it.
+pub(crate) fn this_build() -> String {
+    match soilbin_scene::GIT_COMMIT {
+        Some(c) => format!("{} ({c})", env!("CARGO_PKG_VERSION")),
+        None => env!("CARGO_PKG_VERSION").into(),
+    }
 }
 
 /// How a call to run a trial ended.
@@ -173,23 +204,8 @@ pub fn run_trial_until(dir: &Path, index: usize, stop: &StopFlag) -> Result<Tria
         write_atomically(&tdir.join("failed.json"), text.as_bytes())?;
         return Ok(TrialState::Failed(why.to_string()));
     }
-    let campaign = campaign_of(dir)?;
     let segs = segments(&tdir);
-    let scene = soilbin_scene::load(&scene_path)
-        .map_err(|e| PlanError::Trial(manifest.trials[index].id.clone(), Box::new(e)))?;
-    let densities = scene.scene.materials.values().map(|m| m.density).collect();
-    let logs = TrialLogs::read(&segs, densities, scene.scene.gravity.2)
-        .map_err(|e| PlanError::Log(e.to_string()))?;
-    let responses = campaign
-        .responses
-        .iter()
-        .map(|(name, def)| {
-            (
-                name.clone(),
-                evaluate(def, &logs).map_err(|e| e.to_string()),
-            )
-        })
-        .collect();
+    let responses = read_responses(dir, &tdir, &segs)?;
     let result = TrialResult {
         index,
         responses,
@@ -200,11 +216,37 @@ pub fn run_trial_until(dir: &Path, index: usize, stop: &StopFlag) -> Result<Tria
         wall_s: outcome.report.wall_clock,
         version: env!("CARGO_PKG_VERSION").into(),
         git_commit: soilbin_scene::GIT_COMMIT.map(str::to_string),
+        rescored_by: None,
     };
     let json = serde_json::to_string_pretty(&result).map_err(|e| PlanError::Log(e.to_string()))?;
     write_atomically(&tdir.join("result.json"), json.as_bytes())?;
     drop(lock);
     Ok(TrialState::Ran { result, resumed })
+}
+
+/// The campaign's responses read from a trial's log segments `segs` (densities and gravity from its
+/// scene).
+pub(crate) fn read_responses(
+    dir: &Path,
+    tdir: &Path,
+    segs: &[PathBuf],
+) -> Result<BTreeMap<String, Result<f64, String>>, PlanError> {
+    let campaign = campaign_of(dir)?;
+    let scene = soilbin_scene::load(&tdir.join("scene.ron"))
+        .map_err(|e| PlanError::Trial(tdir.display().to_string(), Box::new(e)))?;
+    let densities = scene.scene.materials.values().map(|m| m.density).collect();
+    let logs = TrialLogs::read(segs, densities, scene.scene.gravity.2)
+        .map_err(|e| PlanError::Log(e.to_string()))?;
+    Ok(campaign
+        .responses
+        .iter()
+        .map(|(name, def)| {
+            (
+                name.clone(),
+                evaluate(def, &logs).map_err(|e| e.to_string()),
+            )
+        })
+        .collect())
 }
 
 /// The log a trial restarts from, when it names one that is not there or that a run is still
