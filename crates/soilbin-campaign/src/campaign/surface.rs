@@ -6,7 +6,7 @@
 //! is the same size. A grid anchored elsewhere (at the origin, as before 2026-12-24) cuts the
 //! rectangle's last row and column down to slivers a fraction of a millimetre wide: such a column
 //! holds a sphere or two from anywhere in the bed's depth, its "highest top" lies below the
-//! surface, and the mean came out 1.0–5.9 mm low on the validation beds (docs/validation.md).
+//! surface, and the mean came out 3.4 and 5.9 mm low on two blade beds (docs/validation.md).
 
 use soilbin_cosim::repose::Sphere;
 
