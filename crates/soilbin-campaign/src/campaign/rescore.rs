@@ -6,14 +6,14 @@
 //! ([`TrialResult::rescored_by`]); archiving it again replaces the record's result of the same run.
 
 use super::plan::{write_atomically, Manifest};
-use super::trial::{read_responses, read_result, segments, this_build, TrialResult};
+use super::trial::{read_responses, read_result, segments, this_build, Reading, TrialResult};
 use crate::error::PlanError;
 use std::collections::BTreeMap;
 use std::fs::{File, TryLockError};
 use std::path::Path;
 
-/// Each response's value, or why it could not be read (as [`TrialResult::responses`]).
-type Responses = BTreeMap<String, Result<f64, String>>;
+/// Each response's reading (as [`TrialResult::responses`]).
+type Responses = BTreeMap<String, Reading>;
 
 /// One response that read differently.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,9 +23,9 @@ pub struct Change {
     /// The response.
     pub response: String,
     /// What the result held.
-    pub was: Result<f64, String>,
+    pub was: Reading,
     /// What the logs give now.
-    pub now: Result<f64, String>,
+    pub now: Reading,
 }
 
 /// What [`rescore`] did.
@@ -47,7 +47,7 @@ pub struct Rescored {
 impl Rescored {
     /// Lines for people: the changes, then the counts.
     pub fn report(&self) -> String {
-        let show = |r: &Result<f64, String>| match r {
+        let show = |r: &Reading| match r {
             Ok(v) => format!("{v:.6e}"),
             Err(e) => format!("({e})"),
         };

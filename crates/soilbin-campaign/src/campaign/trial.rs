@@ -20,13 +20,17 @@ use std::collections::BTreeMap;
 use std::fs::{File, TryLockError};
 use std::path::{Path, PathBuf};
 
+/// A response's value, or why it could not be read: data recorded in `result.json` (the reason
+/// as text, so that a record read by another build keeps it), not a function's error.
+pub type Reading = Result<f64, String>;
+
 /// What a finished trial gave.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialResult {
     /// The trial's index.
     pub index: usize,
     /// Each response's value, or why it could not be read.
-    pub responses: BTreeMap<String, Result<f64, String>>,
+    pub responses: BTreeMap<String, Reading>,
     /// The log segments, in order.
     pub segments: Vec<String>,
     /// Wall-clock seconds of the last segment's run.
@@ -230,7 +234,7 @@ pub(crate) fn read_responses(
     dir: &Path,
     tdir: &Path,
     segs: &[PathBuf],
-) -> Result<BTreeMap<String, Result<f64, String>>, PlanError> {
+) -> Result<BTreeMap<String, Reading>, PlanError> {
     let campaign = campaign_of(dir)?;
     let scene = soilbin_scene::load(&tdir.join("scene.ron"))
         .map_err(|e| PlanError::Trial(tdir.display().to_string(), Box::new(e)))?;
