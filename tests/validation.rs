@@ -196,7 +196,7 @@ fn the_reduced_blade_lies_between_the_plane_and_the_crescent_wedges() {
         c.lift
     );
     // Godwin & O'Dogherty fed the peak envelopes, an upper-bound mechanism with associated flow
-    // on the soil's strongest state, lies above the DEM (0.37–0.62 of it in the full-size cases)
+    // on the soil's strongest state, lies above the DEM (0.36–0.69 of it in the full-size cases, beds 2 and 3)
     assert!(
         c.draft.mean < c.godwin.draft_n,
         "steady draft {} N above Godwin & O'Dogherty's {:?}",
