@@ -36,13 +36,15 @@ pub fn bed_height(s: &[Sphere], min: Option<(f64, f64)>, max: Option<(f64, f64)>
     };
     let cx = extent(|p| p.position.x, min.map(|m| m.0), max.map(|m| m.0));
     let cy = extent(|p| p.position.y, min.map(|m| m.1), max.map(|m| m.1));
-    let mut tops = vec![f64::NEG_INFINITY; cx.count * cy.count];
+    // occupied columns only (a rectangle far larger than the bed costs nothing), summed row by row
+    let mut tops = std::collections::BTreeMap::<(usize, usize), f64>::new();
     for p in chosen {
-        let k = cx.index(p.position.x) + cx.count * cy.index(p.position.y);
-        tops[k] = tops[k].max(p.position.z + p.radius);
+        let top = tops
+            .entry((cy.index(p.position.y), cx.index(p.position.x)))
+            .or_insert(f64::NEG_INFINITY);
+        *top = top.max(p.position.z + p.radius);
     }
-    let occupied: Vec<f64> = tops.into_iter().filter(|t| t.is_finite()).collect();
-    Some(occupied.iter().sum::<f64>() / occupied.len() as f64)
+    Some(tops.values().sum::<f64>() / tops.len() as f64)
 }
 
 /// One axis of the columns: `count` equal cells from `lo` to `hi`.
@@ -168,6 +170,13 @@ mod tests {
         let new = bed_height(&s, Some(min), Some(max)).unwrap();
         assert!((new - 0.1525).abs() < 1e-12, "{new}");
         assert!(new - old > 1e-3, "old {old}, new {new}");
+    }
+
+    #[test]
+    fn a_rectangle_far_larger_than_the_bed_reads_its_top() {
+        let s = bed();
+        let h = bed_height(&s, Some((-1e6, -1e6)), Some((1e6, 1e6))).unwrap();
+        assert!(h > 0.0 && h <= 0.1525 + 1e-12, "{h}");
     }
 
     #[test]
