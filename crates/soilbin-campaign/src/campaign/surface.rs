@@ -176,7 +176,9 @@ mod tests {
     fn a_rectangle_far_larger_than_the_bed_reads_its_top() {
         let s = bed();
         let h = bed_height(&s, Some((-1e6, -1e6)), Some((1e6, 1e6))).unwrap();
-        assert!(h > 0.0 && h <= 0.1525 + 1e-12, "{h}");
+        // the cells then fall where they may across the bed's edges, whose part-columns can hold a
+        // sphere below the top layer: within a mean radius of it (it reads 0.15155), never above
+        assert!(h <= 0.1525 + 1e-12 && 0.1525 - h < 0.0025, "{h}");
     }
 
     #[test]
