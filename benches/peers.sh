@@ -4,7 +4,10 @@
 # on this machine, and prints soilbin/peer ratios. Needs nothing but a clone of soilbin and the codes.
 # usage: benches/peers.sh [5k|45k]      needs: apt-get install -y lammps liggghts; python3
 # REPEAT=N times every timed case, for each code, and keeps the fastest (the machine is shared: single
-# runs move by tens of per cent); each line records the hypervisor's steal during its run.
+# runs move by tens of per cent); the codes take turns repeat by repeat (LAMMPS, LIGGGHTS, soilbin,
+# then again), so a drift of the host's speed over the run falls on all three alike; soilbin settles
+# its bed once and restores it for the later repeats ($RUNS/soilbin-settled). Each line records the
+# hypervisor's steal during its run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BED=${1:-5k}
@@ -34,6 +37,8 @@ print(json.dumps({"code": code, "bed": bed, "n": n, "model": model, "threads": i
                   "wall_s": t, "psteps_per_s": n * steps / t, "steal_percent": steal}))
 PY
 }
+rm -f target/bench/reference_bed.jsonl
+cargo bench --bench reference_bed --no-run   # built before anything is timed
 echo "settling with LAMMPS and LIGGGHTS (2 ranks, 20,000 steps)…"
 (cd "$PEERS/lammps" && $MPI 2 lmp -in in.bed -var settle 1 -var data "$RUNS/bed$BED.data" -var Lx $LX -var Ly $LY \
    -var gam 0 -var steps 20000 -var out "$RUNS/lmp_bed$BED" -log "$RUNS/lmp_settle.log" -screen none)
@@ -55,8 +60,7 @@ for np in 1 2; do
     loop liggghts $np $model "$RUNS/lig_$model$np.log" "$t0"
   done
 done
+cargo bench --bench reference_bed -- --bed "$BED" --data "$RUNS" --settled "$RUNS/soilbin-settled"
 done
-rm -f target/bench/reference_bed.jsonl
-cargo bench --bench reference_bed -- --bed "$BED" --data "$RUNS" --repeat "$REPEAT"
 python3 benches/ratio.py "$OUT" target/bench/reference_bed.jsonl
 echo "peer logs: $RUNS"
