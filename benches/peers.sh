@@ -37,7 +37,7 @@ print(json.dumps({"code": code, "bed": bed, "n": n, "model": model, "threads": i
                   "wall_s": t, "psteps_per_s": n * steps / t, "steal_percent": steal}))
 PY
 }
-rm -f target/bench/reference_bed.jsonl
+rm -f target/bench/reference_bed.jsonl "$RUNS"/soilbin-settled.*   # every run settles its own bed, as the peers do
 cargo bench --bench reference_bed --no-run   # built before anything is timed
 echo "settling with LAMMPS and LIGGGHTS (2 ranks, 20,000 steps)…"
 (cd "$PEERS/lammps" && $MPI 2 lmp -in in.bed -var settle 1 -var data "$RUNS/bed$BED.data" -var Lx $LX -var Ly $LY \

@@ -107,30 +107,27 @@ def main():
           "O'Dogherty's fed the peak and the critical state.\n")
     print("| depth (mm) | speed (m/s) | DEM ratio | G–O peak | G–O CS | DEM sides (N) "
           "| G–O peak | G–O CS | DEM front (N/m) | G–O peak | G–O CS |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---" * 11 + "|")
     for k in keys:
         parts = [split(cn[k][q], cw[k][q], w) for q in ("dem", "go", "go_cs")]
-        print(f"| {k[0]} | {k[1]} | " + " | ".join(f"{p[0]:.3f}" for p in parts) + " | "
-              + " | ".join(f"{p[1]:.2f}" for p in parts) + " | "
-              + " | ".join(f"{p[2]:.0f}" for p in parts) + " |")
-    depths = [d for d in fn if d in fw]
+        print(f"| {k[0]} | {k[1]} | " + row(parts, "3f", "2f", "0f") + " |")
+    depths = sorted((d for d in fn if d in fw), key=float)
     if depths:
         print("\nThe quasi-static draft H₀ and the speed² coefficient k split the same way "
               "(k's front in N s²/m² per metre):\n")
         print("| depth (mm) | H₀ ratio DEM | G–O peak | G–O CS | H₀ sides DEM (N) | G–O peak "
-              "| G–O CS | H₀ front DEM (N/m) | G–O peak | G–O CS | k ratio DEM | G–O peak | G–O CS | k sides DEM | G–O peak | G–O CS "
-              "| k front DEM | G–O peak | G–O CS |")
+              "| G–O CS | H₀ front DEM (N/m) | G–O peak | G–O CS | k ratio DEM | G–O peak | G–O CS "
+              "| k sides DEM | G–O peak | G–O CS | k front DEM | G–O peak | G–O CS |")
         print("|---" * 19 + "|")
-        for d in sorted(depths, key=float):
+        for d in depths:
             h = [split(fn[d][q], fw[d][q], w) for q in ("dem", "go", "go_cs")]
             kk = [split(fn[d][q], fw[d][q], w) for q in ("dem_k", "go_k", "go_cs_k")]
-            print(f"| {d} | " + " | ".join(f"{p[0]:.3f}" for p in h) + " | "
-                  + " | ".join(f"{p[1]:.2f}" for p in h) + " | "
-                  + " | ".join(f"{p[2]:.0f}" for p in h) + " | "
-                  + " | ".join(f"{p[0]:.3f}" for p in kk) + " | "
-                  + " | ".join(f"{p[1]:.3f}" for p in kk) + " | "
-                  + " | ".join(f"{p[2]:.1f}" for p in kk) + " |")
+            print(f"| {d} | " + row(h, "3f", "2f", "0f") + " | " + row(kk, "3f", "3f", "1f") + " |")
 
+
+def row(parts, *formats):
+    """The ratios, then the sides, then the fronts of the DEM and the models, as table cells."""
+    return " | ".join(f"{p[i]:.{f}}" for i, f in enumerate(formats) for p in parts)
 
 if __name__ == "__main__":
     main()
