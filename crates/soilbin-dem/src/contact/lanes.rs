@@ -46,8 +46,6 @@ pub(crate) trait Lanes:
     fn lt(self, o: Self) -> Self::Mask;
     /// self ≤ o.
     fn le(self, o: Self) -> Self::Mask;
-    /// self ≥ o.
-    fn ge(self, o: Self) -> Self::Mask;
     /// self == o.
     fn eq(self, o: Self) -> Self::Mask;
     /// `a` where the mask holds, else `b`.
@@ -261,10 +259,6 @@ impl Lanes for Portable {
         PortableMask(std::array::from_fn(|l| self.0[l] <= o.0[l]))
     }
     #[inline(always)]
-    fn ge(self, o: Self) -> PortableMask {
-        PortableMask(std::array::from_fn(|l| self.0[l] >= o.0[l]))
-    }
-    #[inline(always)]
     fn eq(self, o: Self) -> PortableMask {
         PortableMask(std::array::from_fn(|l| self.0[l] == o.0[l]))
     }
@@ -381,11 +375,10 @@ mod avx {
             // SAFETY: AVX is present (module docs).
             Avx(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
         }
-        // ordered, quiet compares: NaN gives false, as Rust's `>`, `<`, `<=`, `>=`, `==`
+        // ordered, quiet compares: NaN gives false, as Rust's `>`, `<`, `<=`, `==`
         avx_cmp!(gt, _CMP_GT_OQ);
         avx_cmp!(lt, _CMP_LT_OQ);
         avx_cmp!(le, _CMP_LE_OQ);
-        avx_cmp!(ge, _CMP_GE_OQ);
         avx_cmp!(eq, _CMP_EQ_OQ);
         #[inline(always)]
         fn select(m: AvxMask, a: Self, b: Self) -> Self {
@@ -450,7 +443,6 @@ mod tests {
         m(x.gt(y), |p, q| p > q);
         m(x.lt(y), |p, q| p < q);
         m(x.le(y), |p, q| p <= q);
-        m(x.ge(y), |p, q| p >= q);
         m(x.eq(y), |p, q| p == q);
         // NaN is neither greater nor not-NaN: the mask algebra keeps it apart
         m(!x.gt(y) & y.le(y), |p, q| {

@@ -224,8 +224,8 @@ impl PairRows<'_> {
     }
 }
 
-/// Four candidate pairs: (pair offset in the block, first particle); the lanes past the count
-/// repeat the first.
+/// Four candidate pairs within reach: (pair offset in the block, first particle); the lanes past
+/// the count repeat the first.
 type Candidates = [(usize, usize); W];
 
 impl PairRows<'_> {
@@ -236,14 +236,18 @@ impl PairRows<'_> {
         self.block_lanes::<Avx>(r0, r1, b)
     }
 
-    /// One block of rows `r0..r1`, four candidate pairs at a time: the same bits as
-    /// [`PairRows::block`]. The candidates are taken in pair order; their geometry and kinematics
-    /// are computed in lanes, the contact test and the overlap peak lane by lane in pair order,
-    /// then the law ([`ContactBatch`]) in lanes, and the results written back lane by lane, so each
-    /// row's total is still summed in pair order. Only for laws that [`batch::supports`] (no EPSD
-    /// springs).
+    /// One block of rows `r0..r1`, four pairs within reach at a time: the same bits as
+    /// [`PairRows::block`]. Each candidate is first tested for reach on its own (the positions and
+    /// radii alone, the test [`PairRows::row`] makes); a candidate out of reach has its history
+    /// cleared there and goes no further, and those within reach are queued in pair order, so that
+    /// a batch's four lanes are four pairs that may touch, not four list entries of which half lie
+    /// in the skin. Their geometry and kinematics are computed in lanes, the contact test and the
+    /// overlap peak lane by lane in pair order, then the law ([`ContactBatch`]) in lanes, and the
+    /// results written back lane by lane, so each row's total is still summed in pair order. Only
+    /// for laws that [`batch::supports`] (no EPSD springs).
     #[inline(always)]
     fn block_lanes<L: Lanes>(&self, r0: usize, r1: usize, mut b: PairBlock) -> OverlapPeak {
+        let p = self.p;
         let base = self.row_start[r0] as usize;
         let mut peak = OverlapPeak::NONE;
         b.total.fill(RowTotal::default());
@@ -251,9 +255,24 @@ impl PairRows<'_> {
         let mut cand: Candidates = [(0, 0); W];
         let mut count = 0;
         for i in r0..r1 {
+            let (xi, ri) = (p.position[i], p.radius[i]);
             for q in self.row_start[i] as usize - base..self.row_start[i + 1] as usize - base {
+                let j = self.second[base + q] as usize;
+                let rsum = ri + p.radius[j];
+                let reach = rsum + self.gap;
+                let within = (xi - p.position[j]).length_squared() < reach * reach;
+                // queued without a branch (about half the candidates are in reach, so a branch
+                // on it would be mispredicted every other time); the next candidate overwrites
+                // an entry out of reach
                 cand[count] = (q, i);
-                count += 1;
+                count += within as usize;
+                // as `PairRows::row`: an empty history's output is already zero, so only a
+                // contact that has just ended is cleared (rare, so this branch is predicted)
+                let h = &mut b.history[q];
+                if !within & h.in_contact() {
+                    *h = PairHistory::default();
+                    b.out[q] = PairOutput::default();
+                }
                 if count == W {
                     self.candidates::<L>(&cand, count, &mut batch, &mut b, &mut peak, r0);
                     count = 0;
@@ -291,8 +310,6 @@ impl PairRows<'_> {
         let (ri, rj) = (gather::<L>(&p.radius, &fi), gather::<L>(&p.radius, &sj));
         let rsum = ri + rj;
         let r2 = d.dot(d);
-        let reach = rsum + L::splat(self.gap);
-        let out_of_reach = L::bools(r2.ge(reach * reach));
         let dist = r2.sqrt();
         let inv = L::splat(1.0) / (dist * rsum);
         let normal = d.scale(rsum * inv);
@@ -327,14 +344,6 @@ impl PairRows<'_> {
         let mut params: [Option<&PairParams>; W] = [None; W];
         for l in 0..count {
             let h = &mut b.history[q[l]];
-            if out_of_reach[l] {
-                // as `PairRows::row`: an empty history's output is already zero
-                if h.in_contact() {
-                    *h = PairHistory::default();
-                    b.out[q[l]] = PairOutput::default();
-                }
-                continue;
-            }
             if delta[l] > peak.relative * r_min[l] {
                 *peak = OverlapPeak {
                     relative: delta[l] / r_min[l],
