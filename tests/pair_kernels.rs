@@ -81,8 +81,13 @@ fn laws() -> Vec<(&'static str, ContactLaw)> {
         rolling: RollingModel::Epsd { damping_ratio: 0.3 },
         ..ContactLaw::default()
     };
+    let relative_spin = ContactLaw {
+        rolling: RollingModel::RelativeSpin,
+        ..ContactLaw::default()
+    };
     vec![
         ("default (EDEM)", ContactLaw::default()),
+        ("relative-spin rolling", relative_spin),
         ("LAMMPS options", lammps),
         ("displacement lifecycle", displacement),
         ("EPSD (pair by pair)", epsd),

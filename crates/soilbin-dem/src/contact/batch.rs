@@ -7,8 +7,8 @@
 //! side by side in the lanes of one register, operation for operation as `evaluate` does them, with
 //! every branch a select: each lane ends in the bits `evaluate` gives that contact.
 //!
-//! It covers the laws whose rolling resistance is Standard (with or without its limiter) or absent,
-//! every JKR lifecycle, friction cap and tangential option, without the tensile clamp
+//! It covers the laws whose rolling resistance is Standard (with or without its limiter), relative
+//! spin or absent, every JKR lifecycle, friction cap and tangential option, without the tensile clamp
 //! ([`supports`]); the others run `evaluate` pair by pair. Whether a pair holds a contact is
 //! decided before it enters a batch ([`super::holds_contact`]), and a new or lost JKR root (no
 //! warm start, or the Newton steps fail) is found by the scalar closed form, lane by lane.
@@ -31,7 +31,7 @@ use crate::neighbor::PairHistory;
 pub(crate) fn supports(law: &ContactLaw) -> bool {
     matches!(
         law.rolling,
-        RollingModel::Standard | RollingModel::StandardNoLimiter
+        RollingModel::Standard | RollingModel::StandardNoLimiter | RollingModel::RelativeSpin
     ) && !law.tensile_clamp
 }
 
@@ -78,6 +78,10 @@ pub(crate) struct LaneGeometry<L> {
     pub lever_i: L,
     pub lever_j: L,
     pub v_rel: V3<L>,
+    /// ω_i − ω_j: read only by relative-spin rolling.
+    pub omega_rel: V3<L>,
+    /// 1/I_i + 1/I_j: read only by relative-spin rolling (zero lanes for the other models).
+    pub inv_inertia_sum: L,
 }
 
 /// Four pairs' histories (the lanes of [`PairHistory`]'s fields).
@@ -163,16 +167,19 @@ impl ContactBatch {
     /// the batch; a lane whose `contact` is false computes nothing of use and must be ignored (its
     /// root is not solved).
     #[inline(always)]
+    /// `dt` is the spring's time step (the contact input's `history_dt`), `step_dt` the step's
+    /// (`dt`, which caps the relative-spin torque).
     pub fn evaluate<L: Lanes>(
         &mut self,
         law: &ContactLaw,
-        dt: f64,
+        (dt, step_dt): (f64, f64),
         contact: [bool; W],
         (g, h, params): (&LaneGeometry<L>, &LaneHistory<L>, Params),
     ) {
         let p = LaneParams::new(params);
         let s = roots(contact, g, h, &p);
-        self.forces(law, dt, g, h, &p, s);
+        let load = self.forces(law, dt, g, h, &p, s);
+        self.rolling(law, step_dt, g, &p, load);
     }
 }
 
@@ -247,7 +254,8 @@ fn roots<L: Lanes>(
 }
 
 impl ContactBatch {
-    /// The law's stages 1–5 on every lane, given the JKR roots `s` (see [`super::evaluate`]).
+    /// The law's stages 1–4 on every lane, given the JKR roots `s` (see [`super::evaluate`]);
+    /// returns the friction load, which bounds the rolling resistance.
     #[inline(always)]
     fn forces<L: Lanes>(
         &mut self,
@@ -257,7 +265,7 @@ impl ContactBatch {
         h: &LaneHistory<L>,
         p: &LaneParams<L>,
         s: [f64; W],
-    ) {
+    ) -> L {
         let zero = L::splat(0.0);
         let (delta, r, e) = (g.overlap, g.r_eff, p.e_star);
         let (n, v) = (g.normal, g.v_rel);
@@ -330,11 +338,49 @@ impl ContactBatch {
         xi.store(&mut self.spring);
         radius.store(&mut self.h_radius);
         jkr_root.store(&mut self.jkr_root);
+        load
+    }
 
-        // 5. Standard rolling: the limits, where the pair has rolling friction
+    /// Stage 5, rolling resistance, where the pair has rolling friction: Standard's limits for the
+    /// gather, or relative spin's torque added to both torques ([`super::rolling`]'s
+    /// `relative_spin_torque`, operation for operation).
+    #[inline(always)]
+    fn rolling<L: Lanes>(
+        &mut self,
+        law: &ContactLaw,
+        step_dt: f64,
+        g: &LaneGeometry<L>,
+        p: &LaneParams<L>,
+        load: L,
+    ) {
+        let zero = L::splat(0.0);
         let mu_r = p.rolling_friction;
         let rolls = mu_r.gt(zero);
-        L::select(rolls, mu_r * load * li, zero).store(&mut self.rolling_i);
-        L::select(rolls, mu_r * load * lj, zero).store(&mut self.rolling_j);
+        if law.rolling != RollingModel::RelativeSpin {
+            L::select(rolls, mu_r * load * g.lever_i, zero).store(&mut self.rolling_i);
+            L::select(rolls, mu_r * load * g.lever_j, zero).store(&mut self.rolling_j);
+            return;
+        }
+        zero.store(&mut self.rolling_i);
+        zero.store(&mut self.rolling_j);
+        let (n, w_rel) = (g.normal, g.omega_rel);
+        let w = w_rel - n.scale(w_rel.dot(n));
+        let wl = w.dot(w).sqrt();
+        let tau = mu_r * load * g.r_eff;
+        let cap = wl / (L::splat(step_dt) * g.inv_inertia_sum);
+        let tau = L::select(tau.gt(cap), cap, tau);
+        let spin = V3::select(
+            wl.eq(zero) | mu_r.eq(zero),
+            V3::splat(zero),
+            (-w).scale(tau / wl),
+        );
+        let lanes = |a: &[[f64; W]; 3]| V3 {
+            x: L::load(&a[0]),
+            y: L::load(&a[1]),
+            z: L::load(&a[2]),
+        };
+        let (t_i, t_j) = (lanes(&self.torque_i), lanes(&self.torque_j));
+        V3::select(rolls, t_i + spin, t_i).store(&mut self.torque_i);
+        V3::select(rolls, t_j - spin, t_j).store(&mut self.torque_j);
     }
 }

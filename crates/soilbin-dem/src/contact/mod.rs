@@ -59,7 +59,7 @@ pub struct TangentialModel {
 pub enum PairKernel {
     /// Four contacts at a time, in AVX2 registers where the CPU has them (detected at run time),
     /// else as [`PairKernel::Portable`]; pair by pair for laws the batch does not cover
-    /// (relative-spin or EPSD rolling, the tensile clamp).
+    /// (EPSD rolling, the tensile clamp).
     #[default]
     Auto,
     /// Four contacts at a time in plain arrays, on any CPU (where the law allows, as `Auto`).

@@ -5,7 +5,7 @@ use crate::contact::batch::{self, ContactBatch, LaneGeometry, LaneHistory};
 #[cfg(target_arch = "x86_64")]
 use crate::contact::lanes::Avx;
 use crate::contact::lanes::{gather, Lanes, Portable, V3, W};
-use crate::contact::{holds_contact, PairKernel, PairParams};
+use crate::contact::{holds_contact, PairKernel, PairParams, RollingModel};
 
 /// How a block of rows is evaluated: the [`PairKernel`] resolved against the law and the CPU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -326,6 +326,11 @@ impl PairRows<'_> {
         );
         let v_rel = (V3::<L>::gather(&p.velocity, &fi) - V3::gather(&p.velocity, &sj))
             - (wi.scale(lever_i) + wj.scale(lever_j)).cross(normal);
+        let inv_inertia_sum = if ctx.law.rolling == RollingModel::RelativeSpin {
+            gather::<L>(&p.inv_inertia, &fi) + gather::<L>(&p.inv_inertia, &sj)
+        } else {
+            L::splat(0.0)
+        };
         let g = LaneGeometry {
             normal,
             overlap,
@@ -334,6 +339,8 @@ impl PairRows<'_> {
             lever_i,
             lever_j,
             v_rel,
+            omega_rel: wi - wj,
+            inv_inertia_sum,
         };
         let mut lanes = [[0.0; W]; 3];
         overlap.store(&mut lanes[0]);
@@ -369,7 +376,7 @@ impl PairRows<'_> {
             batch::Params::Mixed(params.map(|p| p.unwrap_or(first)))
         };
         let h = LaneHistory::gather(b.history, &q);
-        batch.evaluate::<L>(ctx.law, ctx.history_dt, contact, (&g, &h, params));
+        batch.evaluate::<L>(ctx.law, (ctx.history_dt, ctx.dt), contact, (&g, &h, params));
         let v3 = |a: &[[f64; W]; 3], l: usize| DVec3::new(a[0][l], a[1][l], a[2][l]);
         for l in 0..count {
             if !contact[l] {
