@@ -166,9 +166,10 @@ impl ContactBatch {
     /// Evaluates the lanes as [`super::evaluate`] would, leaving the results and new histories in
     /// the batch; a lane whose `contact` is false computes nothing of use and must be ignored (its
     /// root is not solved).
-    #[inline(always)]
+    ///
     /// `dt` is the spring's time step (the contact input's `history_dt`), `step_dt` the step's
     /// (`dt`, which caps the relative-spin torque).
+    #[inline(always)]
     pub fn evaluate<L: Lanes>(
         &mut self,
         law: &ContactLaw,

@@ -260,7 +260,10 @@ impl PairRows<'_> {
                 let j = self.second[base + q] as usize;
                 let rsum = ri + p.radius[j];
                 let reach = rsum + self.gap;
-                let within = (xi - p.position[j]).length_squared() < reach * reach;
+                // the test `PairRows::row` makes, so a NaN distance counts as within reach there
+                // too (not `<`, which would drop it)
+                let beyond = (xi - p.position[j]).length_squared() >= reach * reach;
+                let within = !beyond;
                 // queued without a branch (about half the candidates are in reach, so a branch
                 // on it would be mispredicted every other time); the next candidate overwrites
                 // an entry out of reach
@@ -269,7 +272,7 @@ impl PairRows<'_> {
                 // as `PairRows::row`: an empty history's output is already zero, so only a
                 // contact that has just ended is cleared (rare, so this branch is predicted)
                 let h = &mut b.history[q];
-                if !within & h.in_contact() {
+                if beyond & h.in_contact() {
                     *h = PairHistory::default();
                     b.out[q] = PairOutput::default();
                 }
