@@ -179,8 +179,8 @@ impl ContactBatch {
     ) {
         let p = LaneParams::new(params);
         let s = roots(contact, g, h, &p);
-        let load = self.forces(law, dt, g, h, &p, s);
-        self.rolling(law, step_dt, g, &p, load);
+        let (load, torques) = self.forces(law, dt, g, h, &p, s);
+        self.rolling(law, step_dt, g, &p, load, torques);
     }
 }
 
@@ -256,7 +256,8 @@ fn roots<L: Lanes>(
 
 impl ContactBatch {
     /// The law's stages 1–4 on every lane, given the JKR roots `s` (see [`super::evaluate`]);
-    /// returns the friction load, which bounds the rolling resistance.
+    /// returns the friction load, which bounds the rolling resistance, and the tangential force's
+    /// torques on i and j, which the rolling stage completes and stores.
     #[inline(always)]
     fn forces<L: Lanes>(
         &mut self,
@@ -266,7 +267,7 @@ impl ContactBatch {
         h: &LaneHistory<L>,
         p: &LaneParams<L>,
         s: [f64; W],
-    ) -> L {
+    ) -> (L, [V3<L>; 2]) {
         let zero = L::splat(0.0);
         let (delta, r, e) = (g.overlap, g.r_eff, p.e_star);
         let (n, v) = (g.normal, g.v_rel);
@@ -334,17 +335,15 @@ impl ContactBatch {
         let arm = n.cross(f_t);
         let (li, lj) = (g.lever_i, g.lever_j);
         (n.scale(f_n) + f_t).store(&mut self.force);
-        arm.scale(-li).store(&mut self.torque_i);
-        arm.scale(-lj).store(&mut self.torque_j);
         xi.store(&mut self.spring);
         radius.store(&mut self.h_radius);
         jkr_root.store(&mut self.jkr_root);
-        load
+        (load, [arm.scale(-li), arm.scale(-lj)])
     }
 
     /// Stage 5, rolling resistance, where the pair has rolling friction: Standard's limits for the
     /// gather, or relative spin's torque added to both torques ([`super::rolling`]'s
-    /// `relative_spin_torque`, operation for operation).
+    /// `relative_spin_torque`, operation for operation); then the torques stored.
     #[inline(always)]
     fn rolling<L: Lanes>(
         &mut self,
@@ -353,11 +352,14 @@ impl ContactBatch {
         g: &LaneGeometry<L>,
         p: &LaneParams<L>,
         load: L,
+        [t_i, t_j]: [V3<L>; 2],
     ) {
         let zero = L::splat(0.0);
         let mu_r = p.rolling_friction;
         let rolls = mu_r.gt(zero);
         if law.rolling != RollingModel::RelativeSpin {
+            t_i.store(&mut self.torque_i);
+            t_j.store(&mut self.torque_j);
             L::select(rolls, mu_r * load * g.lever_i, zero).store(&mut self.rolling_i);
             L::select(rolls, mu_r * load * g.lever_j, zero).store(&mut self.rolling_j);
             return;
@@ -375,12 +377,6 @@ impl ContactBatch {
             V3::splat(zero),
             (-w).scale(tau / wl),
         );
-        let lanes = |a: &[[f64; W]; 3]| V3 {
-            x: L::load(&a[0]),
-            y: L::load(&a[1]),
-            z: L::load(&a[2]),
-        };
-        let (t_i, t_j) = (lanes(&self.torque_i), lanes(&self.torque_j));
         V3::select(rolls, t_i + spin, t_i).store(&mut self.torque_i);
         V3::select(rolls, t_j - spin, t_j).store(&mut self.torque_j);
     }

@@ -306,6 +306,8 @@ impl PairRows<'_> {
         let base = self.row_start[r0] as usize;
         let fi = [cand[0].1, cand[1].1, cand[2].1, cand[3].1];
         let q = [cand[0].0, cand[1].0, cand[2].0, cand[3].0];
+        // the reach test's distances are computed again here, in lanes: four stored scalars read
+        // back as a vector would wait on the store buffer (see `contact/batch.rs`)
         let se = |l: usize| self.second[base + q[l]] as usize;
         let sj = [se(0), se(1), se(2), se(3)];
         // the geometry, as `PairRows::row` computes it
