@@ -160,3 +160,39 @@ fn restore_refuses_another_scene() {
         "{err}"
     );
 }
+
+/// A checkpoint whose contact lists index past the particles (a damaged file that still decodes)
+/// is refused on restore, before the pair stage's unchecked loads could read it; each fault alone.
+#[test]
+fn restore_refuses_lists_that_do_not_fit_the_particles() {
+    let mut a = scene();
+    // a tenth of a second: the pour has landed on the floor
+    a.run((0.1 / a.dt()) as u64).unwrap();
+    let good = a.state();
+    let n = good.particles.len();
+    assert!(!good.neighbours.pairs.is_empty(), "the scene must hold pairs");
+    type Fault = fn(&mut SimState, usize);
+    let faults: [(&str, Fault); 4] = [
+        ("a second particle past the last", |s, n| {
+            s.neighbours.pairs.second[0] = n as u32
+        }),
+        ("a row start past the pairs", |s, _| {
+            let m = s.neighbours.pairs.second.len() as u32;
+            s.neighbours.pairs.row_start[1] = m + 1
+        }),
+        ("a pair index past the pairs", |s, _| {
+            let m = s.neighbours.pairs.second.len() as u32;
+            s.neighbours.pairs.second_pairs[0] = m
+        }),
+        ("a history short of the pairs", |s, _| {
+            s.neighbours.pairs.history.pop();
+        }),
+    ];
+    for (what, fault) in faults {
+        let mut state = good.clone();
+        fault(&mut state, n);
+        let err = scene().restore(state).unwrap_err().to_string();
+        assert!(err.contains("do not fit together"), "{what}: {err}");
+    }
+    scene().restore(good).unwrap();
+}

@@ -92,10 +92,15 @@ pub(crate) struct LaneHistory<L> {
 }
 
 impl<L: Lanes> LaneHistory<L> {
-    /// Lane l from `h[q[l]]`.
+    /// Lane l from `h[q[l]]`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every `q[l] < h.len()`.
     #[inline(always)]
-    pub fn gather(h: &[PairHistory], q: &[usize; W]) -> Self {
-        let (a, b, c, d) = (&h[q[0]], &h[q[1]], &h[q[2]], &h[q[3]]);
+    pub unsafe fn gather(h: &[PairHistory], q: &[usize; W]) -> Self {
+        // SAFETY: the caller's
+        let at = |l: usize| unsafe { crate::step::at(h, q[l]) };
+        let (a, b, c, d) = (at(0), at(1), at(2), at(3));
         let lanes = |f: fn(&PairHistory) -> f64| L::load(&[f(a), f(b), f(c), f(d)]);
         LaneHistory {
             spring: V3 {

@@ -66,10 +66,15 @@ pub(crate) struct V3<L> {
 }
 
 impl<L: Lanes> V3<L> {
-    /// Lane l from `a[idx[l]]` (four loads into one register).
+    /// Lane l from `a[idx[l]]` (four loads into one register), without bounds checks.
+    ///
+    /// # Safety
+    /// Every `idx[l] < a.len()`.
     #[inline(always)]
-    pub fn gather(a: &[glam::DVec3], idx: &[usize; W]) -> Self {
-        let (p, q, r, s) = (a[idx[0]], a[idx[1]], a[idx[2]], a[idx[3]]);
+    pub unsafe fn gather(a: &[glam::DVec3], idx: &[usize; W]) -> Self {
+        // SAFETY: the caller's
+        let at = |l: usize| unsafe { *crate::step::at(a, idx[l]) };
+        let (p, q, r, s) = (at(0), at(1), at(2), at(3));
         V3 {
             x: L::load(&[p.x, q.x, r.x, s.x]),
             y: L::load(&[p.y, q.y, r.y, s.y]),
@@ -162,10 +167,15 @@ impl<L: Lanes> std::ops::Neg for V3<L> {
     }
 }
 
-/// Lane l from `a[idx[l]]`.
+/// Lane l from `a[idx[l]]`, without bounds checks.
+///
+/// # Safety
+/// Every `idx[l] < a.len()`.
 #[inline(always)]
-pub(crate) fn gather<L: Lanes>(a: &[f64], idx: &[usize; W]) -> L {
-    L::load(&[a[idx[0]], a[idx[1]], a[idx[2]], a[idx[3]]])
+pub(crate) unsafe fn gather<L: Lanes>(a: &[f64], idx: &[usize; W]) -> L {
+    // SAFETY: the caller's
+    let at = |l: usize| unsafe { *crate::step::at(a, idx[l]) };
+    L::load(&[at(0), at(1), at(2), at(3)])
 }
 
 /// Four lanes in an array: every CPU.

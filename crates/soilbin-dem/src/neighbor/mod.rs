@@ -22,6 +22,7 @@ use grid::Grid;
 pub use grid::GridOrder;
 pub use trigger::RebuildTrigger;
 
+mod fit;
 mod grid;
 pub mod legacy;
 mod pairs;

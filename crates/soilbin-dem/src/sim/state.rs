@@ -126,6 +126,7 @@ impl Simulation {
             && state.neighbours.wall_travel.is_finite()
             && state.neighbours.pairs.row_start.len() == n + 1
             && state.neighbours.walls.start.len() == n + 1
+            && state.neighbours.fit(&state.particles)
             && state.rolling.len() == n
             && state.wall_ref.len() == state.walls.len()
             && state.wall_wrench.len() == state.walls.len();

@@ -24,6 +24,33 @@ use crate::wall::{SurfacePoint, Wall, Wrench};
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// `s[i]` without a bounds check: for the pair stage's and the gather's loops, whose every index
+/// [`Neighbours::fit`] has vouched for (checked in debug builds).
+///
+/// # Safety
+/// `i < s.len()`.
+#[inline(always)]
+pub(crate) unsafe fn at<T>(s: &[T], i: usize) -> &T {
+    debug_assert!(i < s.len(), "index {i} of {}", s.len());
+    // SAFETY: the caller's
+    unsafe { s.get_unchecked(i) }
+}
+
+/// `s[i]` without a bounds check, mutable (see [`at`]).
+///
+/// # Safety
+/// `i < s.len()`.
+#[inline(always)]
+pub(crate) unsafe fn at_mut<T>(s: &mut [T], i: usize) -> &mut T {
+    debug_assert!(i < s.len(), "index {i} of {}", s.len());
+    // SAFETY: the caller's
+    unsafe { s.get_unchecked_mut(i) }
+}
+
+/// What the pair stage and the gather say when the lists do not fit the particles.
+const LISTS_UNFIT: &str =
+    "the contact lists do not fit the particles (changed since the lists were built?)";
+
 /// Immutable numbers every force stage needs.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ForceContext<'a> {

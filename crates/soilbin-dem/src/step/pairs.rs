@@ -39,11 +39,13 @@ pub(crate) fn pair_forces(
     kernel: PairKernel,
 ) -> OverlapPeak {
     let n = p.len();
-    let pl = &mut nb.pairs;
-    pl.row_total.resize(n, RowTotal::default());
     if n == 0 {
         return OverlapPeak::NONE;
     }
+    // what lets the lanes index without bounds checks
+    assert!(nb.pairs.rows_fit(n) && p.arrays_fit(), "{LISTS_UNFIT}");
+    let pl = &mut nb.pairs;
+    pl.row_total.resize(n, RowTotal::default());
     let rows = PairRows {
         ctx,
         p,
@@ -60,8 +62,9 @@ pub(crate) fn pair_forces(
     let path = Path::choose(kernel, ctx.law);
     over_row_blocks(0, n, &pl.row_start, block, &|r0, r1, b| match path {
         Path::Scalar => rows.block(r0, r1, b),
-        Path::Portable => rows.block_lanes::<Portable>(r0, r1, b),
-        // SAFETY: `Path::choose` found AVX2 on this CPU.
+        // SAFETY: the lists fit the particles (asserted above).
+        Path::Portable => unsafe { rows.block_lanes::<Portable>(r0, r1, b) },
+        // SAFETY: `Path::choose` found AVX2 on this CPU; the lists fit the particles.
         #[cfg(target_arch = "x86_64")]
         Path::Avx2 => unsafe { rows.block_avx2(r0, r1, b) },
     })
@@ -230,10 +233,15 @@ type Candidates = [(usize, usize); W];
 
 impl PairRows<'_> {
     /// [`PairRows::block_lanes`] with AVX2 lanes, compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU has AVX2, and the lists fit the particles ([`PairList::rows_fit`](crate::neighbor::PairList::rows_fit),
+    /// [`Particles::arrays_fit`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn block_avx2(&self, r0: usize, r1: usize, b: PairBlock) -> OverlapPeak {
-        self.block_lanes::<Avx>(r0, r1, b)
+    unsafe fn block_avx2(&self, r0: usize, r1: usize, b: PairBlock) -> OverlapPeak {
+        // SAFETY: the caller's
+        unsafe { self.block_lanes::<Avx>(r0, r1, b) }
     }
 
     /// One block of rows `r0..r1`, four pairs within reach at a time: the same bits as
@@ -245,8 +253,15 @@ impl PairRows<'_> {
     /// overlap peak lane by lane in pair order, then the law ([`ContactBatch`]) in lanes, and the
     /// results written back lane by lane, so each row's total is still summed in pair order. Only
     /// for laws that [`batch::supports`] (no EPSD springs).
+    ///
+    /// Its loads are not bounds-checked (they were an eighth of a particle-step's instructions).
+    ///
+    /// # Safety
+    /// The lists fit the particles ([`PairList::rows_fit`](crate::neighbor::PairList::rows_fit) over `p.len()` particles,
+    /// [`Particles::arrays_fit`]): then every row index lies in `0..n`, every pair offset in the
+    /// block's slices and every second particle in `0..n`.
     #[inline(always)]
-    fn block_lanes<L: Lanes>(&self, r0: usize, r1: usize, mut b: PairBlock) -> OverlapPeak {
+    unsafe fn block_lanes<L: Lanes>(&self, r0: usize, r1: usize, mut b: PairBlock) -> OverlapPeak {
         let p = self.p;
         let base = self.row_start[r0] as usize;
         let mut peak = OverlapPeak::NONE;
@@ -255,14 +270,18 @@ impl PairRows<'_> {
         let mut cand: Candidates = [(0, 0); W];
         let mut count = 0;
         for i in r0..r1 {
-            let (xi, ri) = (p.position[i], p.radius[i]);
-            for q in self.row_start[i] as usize - base..self.row_start[i + 1] as usize - base {
-                let j = self.second[base + q] as usize;
-                let rsum = ri + p.radius[j];
+            // SAFETY (every index of this loop): the caller's; a row i of the block lies in
+            // 0..n, its pairs' offsets in the block's slices, its second particles in 0..n
+            let (xi, ri) = unsafe { (*at(&p.position, i), *at(&p.radius, i)) };
+            let (lo, hi) = unsafe { (*at(self.row_start, i), *at(self.row_start, i + 1)) };
+            for q in lo as usize - base..hi as usize - base {
+                let j = unsafe { *at(self.second, base + q) } as usize;
+                let (xj, rj) = unsafe { (*at(&p.position, j), *at(&p.radius, j)) };
+                let rsum = ri + rj;
                 let reach = rsum + self.gap;
                 // the test `PairRows::row` makes, so a NaN distance counts as within reach there
                 // too (not `<`, which would drop it)
-                let beyond = (xi - p.position[j]).length_squared() >= reach * reach;
+                let beyond = (xi - xj).length_squared() >= reach * reach;
                 let within = !beyond;
                 // queued without a branch (about half the candidates are in reach, so a branch
                 // on it would be mispredicted every other time); the next candidate overwrites
@@ -271,13 +290,16 @@ impl PairRows<'_> {
                 count += within as usize;
                 // as `PairRows::row`: an empty history's output is already zero, so only a
                 // contact that has just ended is cleared (rare, so this branch is predicted)
-                let h = &mut b.history[q];
+                let h = unsafe { at_mut(b.history, q) };
                 if beyond & h.in_contact() {
                     *h = PairHistory::default();
-                    b.out[q] = PairOutput::default();
+                    *unsafe { at_mut(b.out, q) } = PairOutput::default();
                 }
                 if count == W {
-                    self.candidates::<L>(&cand, count, &mut batch, &mut b, &mut peak, r0);
+                    // SAFETY: the queue holds rows and pair offsets of this block
+                    unsafe {
+                        self.candidates::<L>(&cand, count, &mut batch, &mut b, &mut peak, r0)
+                    };
                     count = 0;
                 }
             }
@@ -286,14 +308,19 @@ impl PairRows<'_> {
             for l in count..W {
                 cand[l] = cand[0];
             }
-            self.candidates::<L>(&cand, count, &mut batch, &mut b, &mut peak, r0);
+            // SAFETY: as above
+            unsafe { self.candidates::<L>(&cand, count, &mut batch, &mut b, &mut peak, r0) };
         }
         peak
     }
 
     /// The first `count` lanes of `cand` (see [`PairRows::block_lanes`]).
+    ///
+    /// # Safety
+    /// As [`PairRows::block_lanes`], and every lane of `cand` is a pair offset in `b`'s slices
+    /// and its first particle, a row of the block (`r0..`).
     #[inline(always)]
-    fn candidates<L: Lanes>(
+    unsafe fn candidates<L: Lanes>(
         &self,
         cand: &Candidates,
         count: usize,
@@ -308,11 +335,14 @@ impl PairRows<'_> {
         let q = [cand[0].0, cand[1].0, cand[2].0, cand[3].0];
         // the reach test's distances are computed again here, in lanes: four stored scalars read
         // back as a vector would wait on the store buffer (see `contact/batch.rs`)
-        let se = |l: usize| self.second[base + q[l]] as usize;
+        // SAFETY (every index below): the caller's; `fi` are rows, `sj` their second particles
+        let se = |l: usize| unsafe { *at(self.second, base + q[l]) } as usize;
         let sj = [se(0), se(1), se(2), se(3)];
         // the geometry, as `PairRows::row` computes it
-        let d = V3::<L>::gather(&p.position, &fi) - V3::gather(&p.position, &sj);
-        let (ri, rj) = (gather::<L>(&p.radius, &fi), gather::<L>(&p.radius, &sj));
+        let gather3 = |a: &[DVec3], idx: &[usize; W]| unsafe { V3::<L>::gather(a, idx) };
+        let gather1 = |a: &[f64], idx: &[usize; W]| unsafe { gather::<L>(a, idx) };
+        let d = gather3(&p.position, &fi) - gather3(&p.position, &sj);
+        let (ri, rj) = (gather1(&p.radius, &fi), gather1(&p.radius, &sj));
         let rsum = ri + rj;
         let r2 = d.dot(d);
         let dist = r2.sqrt();
@@ -324,15 +354,15 @@ impl PairRows<'_> {
         let r_eff = ri * rj * dist * inv;
         let half = L::splat(0.5);
         let (lever_i, lever_j) = (ri - half * overlap, rj - half * overlap);
-        let inv_m = gather::<L>(&p.inv_mass, &fi) + gather::<L>(&p.inv_mass, &sj);
+        let inv_m = gather1(&p.inv_mass, &fi) + gather1(&p.inv_mass, &sj);
         let (wi, wj) = (
-            V3::<L>::gather(&p.angular_velocity, &fi),
-            V3::<L>::gather(&p.angular_velocity, &sj),
+            gather3(&p.angular_velocity, &fi),
+            gather3(&p.angular_velocity, &sj),
         );
-        let v_rel = (V3::<L>::gather(&p.velocity, &fi) - V3::gather(&p.velocity, &sj))
+        let v_rel = (gather3(&p.velocity, &fi) - gather3(&p.velocity, &sj))
             - (wi.scale(lever_i) + wj.scale(lever_j)).cross(normal);
         let inv_inertia_sum = if ctx.law.rolling == RollingModel::RelativeSpin {
-            gather::<L>(&p.inv_inertia, &fi) + gather::<L>(&p.inv_inertia, &sj)
+            gather1(&p.inv_inertia, &fi) + gather1(&p.inv_inertia, &sj)
         } else {
             L::splat(0.0)
         };
@@ -355,17 +385,18 @@ impl PairRows<'_> {
         // the contact test and the peak, lane by lane in pair order
         let mut params: [Option<&PairParams>; W] = [None; W];
         for l in 0..count {
-            let h = &mut b.history[q[l]];
+            let h = unsafe { at_mut(b.history, q[l]) };
             if delta[l] > peak.relative * r_min[l] {
                 *peak = OverlapPeak {
                     relative: delta[l] / r_min[l],
                     index: base + q[l],
                 };
             }
-            let params_l = ctx.table.get(p.material[fi[l]], p.material[sj[l]]);
+            let (mi, mj) = unsafe { (*at(&p.material, fi[l]), *at(&p.material, sj[l])) };
+            let params_l = ctx.table.get(mi, mj);
             if !holds_contact(ctx.law, params_l, delta[l], r_eff[l], h.jkr_root) {
                 *h = PairHistory::default();
-                b.out[q[l]] = PairOutput::default();
+                *unsafe { at_mut(b.out, q[l]) } = PairOutput::default();
                 continue;
             }
             params[l] = Some(params_l);
@@ -380,20 +411,20 @@ impl PairRows<'_> {
         } else {
             batch::Params::Mixed(params.map(|p| p.unwrap_or(first)))
         };
-        let h = LaneHistory::gather(b.history, &q);
+        let h = unsafe { LaneHistory::gather(b.history, &q) };
         batch.evaluate::<L>(ctx.law, (ctx.history_dt, ctx.dt), contact, (&g, &h, params));
         let v3 = |a: &[[f64; W]; 3], l: usize| DVec3::new(a[0][l], a[1][l], a[2][l]);
         for l in 0..count {
             if !contact[l] {
                 continue;
             }
-            b.history[q[l]] = batch.history(l);
+            *unsafe { at_mut(b.history, q[l]) } = batch.history(l);
             let force = v3(&batch.force, l);
-            let total = &mut b.total[fi[l] - r0];
+            let total = unsafe { at_mut(b.total, fi[l] - r0) };
             total.force += force;
             total.torque += v3(&batch.torque_i, l);
             total.rolling += batch.rolling_i[l];
-            b.out[q[l]] = PairOutput {
+            *unsafe { at_mut(b.out, q[l]) } = PairOutput {
                 force,
                 torque_j: v3(&batch.torque_j, l),
                 rolling_j: batch.rolling_j[l],
