@@ -170,7 +170,10 @@ fn restore_refuses_lists_that_do_not_fit_the_particles() {
     a.run((0.1 / a.dt()) as u64).unwrap();
     let good = a.state();
     let n = good.particles.len();
-    assert!(!good.neighbours.pairs.is_empty(), "the scene must hold pairs");
+    assert!(
+        !good.neighbours.pairs.is_empty(),
+        "the scene must hold pairs"
+    );
     type Fault = fn(&mut SimState, usize);
     let faults: [(&str, Fault); 4] = [
         ("a second particle past the last", |s, n| {
