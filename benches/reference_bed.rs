@@ -170,7 +170,7 @@ fn main() {
                     let bpp = sim.bytes_per_particle();
                     println!(
                     "| {name} | {n} | {model} | {roll} | {kernel} | {threads} | {steps} | {wall:.2} | {rate:.3e} | {cpp:.2} | {bpp:.0} | {rebuilds} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {steal:.0} | {cpu:.2} |",
-                    pct(st.pair_forces), pct(st.wall_forces), pct(st.gather_kick), pct(st.kick_drift), pct(st.rebuild)
+                    pct(st.pair_forces), pct(st.wall_forces), pct(st.gather_kick), pct(st.kick_drift), pct(st.rebuild + st.wall_rebuild + st.rebuild_check)
                 );
                     writeln!(
                     jsonl,

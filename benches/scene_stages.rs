@@ -45,7 +45,7 @@ fn main() {
         "{scene}: {steps} steps of {:.3e} s, {threads} threads; ms per window",
         sim.dt()
     );
-    println!("| t end (s) | particles | pairs | rebuilds | wall-only | kick+drift | rebuild | pairs | walls | gather | wall (s) |");
+    println!("| t end (s) | particles | pairs | rebuilds | wall-only | kick+drift | rebuilds and checks | pairs | walls | gather | wall (s) |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let (mut done, mut total_wall, mut p_steps) = (0u64, 0.0, 0.0);
     let mut sum = soilbin_dem::StageTimes::default();
@@ -64,7 +64,9 @@ fn main() {
         p_steps += (k as f64) * sim.particles().len() as f64;
         let t = sim.stage_times();
         sum.kick_drift += t.kick_drift;
-        sum.rebuild += t.rebuild;
+        // the rebuilds, full and of the wall list alone, and the checks that decide them
+        let rebuild = t.rebuild + t.wall_rebuild + t.rebuild_check;
+        sum.rebuild += rebuild;
         sum.pair_forces += t.pair_forces;
         sum.wall_forces += t.wall_forces;
         sum.gather_kick += t.gather_kick;
@@ -76,7 +78,7 @@ fn main() {
             sim.neighbours().rebuilds - r0,
             sim.neighbours().wall_rebuilds - w0,
             ms(t.kick_drift),
-            ms(t.rebuild),
+            ms(rebuild),
             ms(t.pair_forces),
             ms(t.wall_forces),
             ms(t.gather_kick),

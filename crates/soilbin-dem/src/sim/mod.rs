@@ -49,8 +49,13 @@ pub struct Model {
 pub struct StageTimes {
     /// First half kick and drift.
     pub kick_drift: Duration,
-    /// Neighbour rebuilds (sort, reorder, lists).
+    /// Moving the walls and deciding whether the lists still hold (the walls' travel, the movers'
+    /// check of [`RebuildTrigger::CheckedMovers`]), every step.
+    pub rebuild_check: Duration,
+    /// Full neighbour rebuilds (sort, reorder, lists).
     pub rebuild: Duration,
+    /// Rebuilds of the particle–wall list alone (a tool moved, the particles did not).
+    pub wall_rebuild: Duration,
     /// Particle–particle forces.
     pub pair_forces: Duration,
     /// Particle–wall forces and wall wrenches.
@@ -62,7 +67,13 @@ pub struct StageTimes {
 impl StageTimes {
     /// Total of all stages.
     pub fn total(&self) -> Duration {
-        self.kick_drift + self.rebuild + self.pair_forces + self.wall_forces + self.gather_kick
+        self.kick_drift
+            + self.rebuild_check
+            + self.rebuild
+            + self.wall_rebuild
+            + self.pair_forces
+            + self.wall_forces
+            + self.gather_kick
     }
 }
 
@@ -409,15 +420,18 @@ impl Simulation {
                 )
             }
         };
+        let t2 = Instant::now();
+        self.times.rebuild_check += t2 - t1;
         if full {
             self.rebuild_neighbours();
+            self.times.rebuild += t2.elapsed();
         } else if walls_only {
             // a tool moving through a resting bed: its list alone, not the particles' sort and pairs
             self.nb
                 .rebuild_walls(&self.particles, &self.walls, disp2.sqrt());
             self.note_wall_poses();
+            self.times.wall_rebuild += t2.elapsed();
         }
-        self.times.rebuild += t1.elapsed();
         self.evaluate_forces(dt)
     }
 
