@@ -237,6 +237,9 @@ pub struct Neighbours {
     /// found whole, so not rebuilt (not saved).
     #[serde(skip)]
     pub rebuilds_avoided: u64,
+    /// Number of movers' neighbourhoods searched by those checks (not saved).
+    #[serde(skip)]
+    pub mover_searches: u64,
     /// The movers of the last check (scratch).
     #[serde(skip)]
     movers: Vec<u32>,
@@ -248,14 +251,15 @@ pub struct Neighbours {
     expired: Vec<u32>,
     #[serde(skip)]
     slack: Vec<f64>,
-    /// For each of `movers`, the total travel up to which its last search holds (scratch, emptied
-    /// at every rebuild and restore: see [`RebuildTrigger`]), and the next step's buffers.
+    /// For each of `movers`, the total travel plus its own displacement up to which its last
+    /// search holds, and where it was searched (scratch, emptied at every rebuild and restore: see
+    /// [`RebuildTrigger`]), and the next step's buffers.
     #[serde(skip)]
-    mover_expiry: Vec<f64>,
+    mover_expiry: Vec<(f64, DVec3)>,
     #[serde(skip)]
     next_movers: Vec<u32>,
     #[serde(skip)]
-    next_expiry: Vec<f64>,
+    next_expiry: Vec<(f64, DVec3)>,
     /// Sum of each step's longest particle step since the last rebuild (m; scratch, as `mover_expiry`).
     #[serde(skip)]
     travel: f64,

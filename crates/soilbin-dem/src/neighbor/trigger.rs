@@ -16,9 +16,11 @@
 //!
 //! A search also measures the mover's *slack* s: how much nearer any particle off its list row may
 //! come before it is within reach (at most skin/2, what the cells promise beyond those searched).
-//! Two particles close in by at most the sum of their travels, and each travels at most
-//! T = Σ (the step's longest particle step); so the mover is searched again only once T has grown
-//! by s/2 since. Every step the list is whole by construction, and the rebuild comes at the first
+//! Two particles close in by at most the sum of their travels: the mover's own is its displacement
+//! d since the search, and any other particle's at most what T = Σ (the step's longest particle
+//! step) has grown by since; so the mover is searched again only once d + ΔT reaches s. (Bounding
+//! both by ΔT, searching again at ΔT = s/2, searched 28 % more often in the duckbill run, whose
+//! flung spheres drive T faster than most movers move.) Every step the list is whole by construction, and the rebuild comes at the first
 //! step a pair within reach is missing, whenever the movers were searched. The wall list, which the
 //! old rule tied to the same references, is rebuilt alone when T since its build
 //! ([`Neighbours::wall_travel`]) and the farthest wall's travel together pass the skin its
@@ -199,15 +201,15 @@ impl Neighbours {
                 while q < self.movers.len() && self.movers[q] < i {
                     q += 1;
                 }
-                let expiry = match self.movers.get(q) {
+                let (expiry, origin) = match self.movers.get(q) {
                     Some(&m) if m == i => self.mover_expiry[q],
-                    _ => f64::NEG_INFINITY,
+                    _ => (f64::NEG_INFINITY, DVec3::ZERO),
                 };
-                if expiry <= self.travel {
+                if expiry <= self.travel + (p.position[i as usize] - origin).length() {
                     self.expired.push(self.next_movers.len() as u32);
                 }
                 self.next_movers.push(i);
-                self.next_expiry.push(expiry);
+                self.next_expiry.push((expiry, origin));
             }
         }
         std::mem::swap(&mut self.movers, &mut self.next_movers);
@@ -255,13 +257,16 @@ impl Neighbours {
                     *s = check.slack(movers[k as usize] as usize);
                 }
             });
+        self.mover_searches += self.expired.len() as u64;
         if self.slack.contains(&f64::NEG_INFINITY) {
             return false;
         }
-        // two particles close in by at most the sum of their travels, each at most the total of the
-        // longest steps; a millionth of the slack and a picometre kept back for the rounding
+        // two particles close in by at most the sum of their travels: the mover's own displacement
+        // from here, and the other's at most the growth of the total of the longest steps; a
+        // millionth of the slack and a picometre kept back for the rounding
         for (&k, &s) in self.expired.iter().zip(&self.slack) {
-            self.mover_expiry[k as usize] = self.travel + 0.5 * s * (1.0 - 1e-6) - 1e-12;
+            let m = self.movers[k as usize] as usize;
+            self.mover_expiry[k as usize] = (self.travel + s * (1.0 - 1e-6) - 1e-12, p.position[m]);
         }
         true
     }
