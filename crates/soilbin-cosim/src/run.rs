@@ -185,17 +185,17 @@ impl RunReport {
         let st = &e.stages;
         let other = 100.0 - share(st.total());
         format!(
-            "wall clock: pair forces {:.0} %, walls {:.0} %, gather and kick {:.0} %, kick and drift {:.0} %, neighbour rebuilds {:.0} % ({} full {:.0} %, {} of the tool lists alone {:.0} %, the checks {:.0} %), the rest {:.0} % (drive, multibody, records {:.1} s)",
+            "wall clock: pair forces {:.0} %, walls {:.0} %, gather and kick {:.0} %, kick and drift {:.0} %, neighbour rebuilds {:.0} % ({} full {:.2} s, {} of the tool lists alone {:.2} s, the checks {:.2} s), the rest {:.0} % (drive, multibody, records {:.1} s)",
             share(st.pair_forces),
             share(st.wall_forces),
             share(st.gather_kick),
             share(st.kick_drift),
             share(st.rebuild + st.wall_rebuild + st.rebuild_check),
             e.rebuilds,
-            share(st.rebuild),
+            st.rebuild.as_secs_f64(),
             e.wall_rebuilds,
-            share(st.wall_rebuild),
-            share(st.rebuild_check),
+            st.wall_rebuild.as_secs_f64(),
+            st.rebuild_check.as_secs_f64(),
             other,
             self.sink_time
         )

@@ -62,6 +62,32 @@ impl Grid {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
+    /// Along each grid axis, the first and last cell that world points within `d` of `x` can lie
+    /// in: `x`'s own cell, and each neighbour whose shared face lies nearer than `d` (a point
+    /// outside the grid, held in its edge cells, keeps both neighbours).
+    pub(crate) fn reach_cells(&self, x: DVec3, d: f64) -> [(usize, usize); 3] {
+        let r = ((x - self.origin) * self.inv_h).to_array();
+        // in cells, with a margin for the rounding of r
+        let dn = d * self.inv_h * (1.0 + 1e-9) + 1e-9;
+        std::array::from_fn(|k| {
+            let (rk, last) = (r[self.axes[k]], self.dims[k] - 1);
+            let c = (rk as usize).min(last);
+            let inside = rk >= c as f64 && rk < (c + 1) as f64;
+            let o = rk - c as f64;
+            let lo = if inside && o >= dn {
+                c
+            } else {
+                c.saturating_sub(1)
+            };
+            let hi = if inside && 1.0 - o >= dn {
+                c
+            } else {
+                (c + 1).min(last)
+            };
+            (lo, hi)
+        })
+    }
+
     /// Number of cells.
     pub(crate) fn cells(&self) -> usize {
         self.dims[0] * self.dims[1] * self.dims[2]
@@ -104,6 +130,35 @@ mod tests {
         // equal counts keep the world order
         let cube = Grid::new(DVec3::ZERO, 1.0, DVec3::splat(3.5), GridOrder::ByCellCount);
         assert_eq!(cube.axes, [0, 1, 2]);
+    }
+
+    #[test]
+    fn reach_cells_keep_the_neighbours_whose_face_is_near() {
+        // cells of 1 m, 5 × 4 × 3 of them, x fastest
+        let g = Grid::new(
+            DVec3::ZERO,
+            1.0,
+            DVec3::new(4.5, 3.5, 2.5),
+            GridOrder::WorldAxes,
+        );
+        assert_eq!(g.dims, [5, 4, 3]);
+        // the middle of cell (2, 1, 1): a reach under half a cell stays in it
+        let x = DVec3::new(2.5, 1.5, 1.5);
+        assert_eq!(g.reach_cells(x, 0.4), [(2, 2), (1, 1), (1, 1)]);
+        assert_eq!(g.reach_cells(x, 0.6), [(1, 3), (0, 2), (0, 2)]);
+        // 0.2 from the low x face and 0.1 from the high z face
+        let x = DVec3::new(2.2, 1.5, 1.9);
+        assert_eq!(g.reach_cells(x, 0.3), [(1, 2), (1, 1), (1, 2)]);
+        // a face exactly at the reach is kept (the margin), the grid's edges bound the cells
+        assert_eq!(
+            g.reach_cells(DVec3::new(0.25, 0.5, 0.5), 0.25),
+            [(0, 0), (0, 0), (0, 0)]
+        );
+        let edge = DVec3::new(4.9, 0.1, 2.5);
+        assert_eq!(g.reach_cells(edge, 0.3), [(4, 4), (0, 0), (2, 2)]);
+        // outside the grid (held in its edge cells): both neighbours, whatever the reach
+        let out = g.reach_cells(DVec3::new(-1.0, 9.0, 1.5), 0.1);
+        assert_eq!(out, [(0, 1), (2, 3), (1, 1)]);
     }
 
     #[test]

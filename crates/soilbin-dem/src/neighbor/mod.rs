@@ -233,6 +233,9 @@ pub struct Neighbours {
     /// restored run finds it again from `x_ref`).
     #[serde(skip)]
     grid: Option<Grid>,
+    /// The largest particle radius when `grid` was made (scratch, with it).
+    #[serde(skip)]
+    grid_r_max: f64,
     /// Number of steps on which a particle had moved past skin/2 and the list was checked and
     /// found whole, so not rebuilt (not saved).
     #[serde(skip)]
@@ -414,6 +417,7 @@ impl Neighbours {
         let (grid, h) = self.grid_over(&p.position, &p.radius);
         self.cell_size = h;
         self.grid = Some(grid);
+        self.grid_r_max = p.radius.iter().copied().fold(0.0, f64::max);
 
         // Counting sort by cell (stable), then reorder every particle array.
         let nc = grid.cells();

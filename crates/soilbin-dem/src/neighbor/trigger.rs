@@ -67,6 +67,8 @@ struct Check<'a> {
     second: &'a [u32],
     gap: f64,
     half_skin: f64,
+    /// The largest radius at the last rebuild.
+    r_max: f64,
 }
 
 impl Check<'_> {
@@ -76,16 +78,14 @@ impl Check<'_> {
     fn slack(&self, m: usize) -> f64 {
         let (p, grid) = (self.p, &self.grid);
         let xm = p.position[m];
-        let c = grid.coords(xm);
-        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(grid.dims[0] - 1));
+        // of the 27 cells around the mover's, those that can hold a particle nearer than
+        // R_m + R_j + the JKR reach + the slack (at most skin/2) now, or its reference position
+        // (skin/2 from it): the others' particles would fail the distance test below
+        let d = p.radius[m] + self.r_max + self.gap + 2.0 * self.half_skin;
+        let [(x0, x1), (y0, y1), (z0, z1)] = grid.reach_cells(xm, d);
         let mut slack = self.half_skin;
-        for dz in -1..=1_i64 {
-            for dy in -1..=1_i64 {
-                let (y, z) = (c[1] as i64 + dy, c[2] as i64 + dz);
-                if y < 0 || z < 0 || y >= grid.dims[1] as i64 || z >= grid.dims[2] as i64 {
-                    continue;
-                }
-                let (y, z) = (y as usize, z as usize);
+        for z in z0..=z1 {
+            for y in y0..=y1 {
                 // a row of up to three cells, contiguous in the linear index
                 let (lo, hi) = (grid.linear([x0, y, z]), grid.linear([x1, y, z]) + 1);
                 // every particle whose reference lies in them (the resting ones among them)
@@ -246,6 +246,7 @@ impl Neighbours {
             second: &self.pairs.second,
             gap: self.gap_pair,
             half_skin: 0.5 * self.skin,
+            r_max: self.grid_r_max,
         };
         let movers = &self.movers;
         super::refill(&mut self.slack, self.expired.len(), 0.0);
@@ -276,6 +277,7 @@ impl Neighbours {
     /// are still in its cell order). False, asking for a rebuild, if they are not in cell order.
     fn recover_grid(&mut self, p: &Particles) -> bool {
         let (grid, _) = self.grid_over(&self.x_ref, &p.radius);
+        self.grid_r_max = p.radius.iter().copied().fold(0.0, f64::max);
         let nc = grid.cells();
         self.cell_start.clear();
         self.cell_start.resize(nc + 1, 0);
