@@ -150,10 +150,8 @@ mod tests {
         let x = DVec3::new(2.2, 1.5, 1.9);
         assert_eq!(g.reach_cells(x, 0.3), [(1, 2), (1, 1), (1, 2)]);
         // a face exactly at the reach is kept (the margin), the grid's edges bound the cells
-        assert_eq!(
-            g.reach_cells(DVec3::new(0.25, 0.5, 0.5), 0.25),
-            [(0, 0), (0, 0), (0, 0)]
-        );
+        let at_reach = DVec3::new(1.25, 1.5, 1.5);
+        assert_eq!(g.reach_cells(at_reach, 0.25), [(0, 1), (1, 1), (1, 1)]);
         let edge = DVec3::new(4.9, 0.1, 2.5);
         assert_eq!(g.reach_cells(edge, 0.3), [(4, 4), (0, 0), (2, 2)]);
         // outside the grid (held in its edge cells): both neighbours, whatever the reach
