@@ -5,9 +5,13 @@
 //! Those two loops make about fifteen indexed loads a candidate pair; with a bounds check each (a
 //! compare and a branch), the checks were an eighth of the instructions a particle-step on the
 //! reference bed. The lists are public fields and come back from checkpoints, so nothing in the
-//! types says their indices are in range: [`Neighbours::fit`] says it, from the lists alone, once a
-//! step (the pair stage checks the rows it reads, the gather the index it reads: one pass over
-//! each, in vector compares: about 1 % of a particle-step), and a checkpoint whose lists do not fit is refused on restore.
+//! types says their indices are in range: [`Neighbours::fit`] says it, from the lists alone (one
+//! pass over each index, in vector compares), and a checkpoint whose lists do not fit is refused
+//! on restore. The stages do not pay that pass every step: [`Neighbours::fits_checked`] makes it
+//! once after each build of the lists (a build clears its record) and then compares lengths, since
+//! between builds nothing changes an index — the stages write histories and outputs only, and a
+//! [`Simulation`](crate::Simulation) lends its lists out read-only — while a change in the number
+//! of particles or of any list's entries shows in the lengths.
 
 use super::{Neighbours, PairList, WallContactList};
 use crate::particles::Particles;
@@ -107,12 +111,56 @@ impl WallContactList {
     }
 }
 
+/// The lengths of the particles and the lists when they were last found to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct FitStamp([usize; 10]);
+
+impl FitStamp {
+    fn of(nb: &Neighbours, p: &Particles) -> Self {
+        let (pl, wl) = (&nb.pairs, &nb.walls);
+        FitStamp([
+            p.len(),
+            pl.row_start.len(),
+            pl.second.len(),
+            pl.history.len(),
+            pl.out.len(),
+            pl.rolling.len(),
+            pl.second_start.len(),
+            pl.second_pairs.len(),
+            wl.start.len(),
+            wl.out.len(),
+        ])
+    }
+}
+
 impl Neighbours {
     /// True when both contact lists fit `p` (see [`PairList::fits`], [`WallContactList::fits`])
     /// and so do the particle arrays ([`Particles::arrays_fit`]).
     pub fn fit(&self, p: &Particles) -> bool {
         let n = p.len();
         p.arrays_fit() && self.pairs.fits(n) && self.walls.fits(n)
+    }
+
+    /// [`Neighbours::fit`], in full the first time after the lists were built (or restored) and
+    /// recorded; after that, while the lengths are the recorded ones, the particle arrays' lengths
+    /// alone (the module's text).
+    pub(crate) fn fits_checked(&mut self, p: &Particles) -> bool {
+        let stamp = FitStamp::of(self, p);
+        if self.fit_stamp == Some(stamp) {
+            return p.arrays_fit();
+        }
+        let fits = self.fit(p);
+        self.fit_stamp = fits.then_some(stamp);
+        fits
+    }
+
+    /// [`Neighbours::fits_checked`] without recording: the full check unless the lengths are
+    /// those recorded since the lists were last built.
+    pub(crate) fn fits_recorded(&self, p: &Particles) -> bool {
+        if self.fit_stamp == Some(FitStamp::of(self, p)) {
+            return p.arrays_fit();
+        }
+        self.fit(p)
     }
 }
 
@@ -161,5 +209,50 @@ mod tests {
             f(&mut l);
             assert!(!l.fits(3), "fault {k} not found");
         }
+    }
+
+    /// The record spares the full check only until the lists are built again, and never a change
+    /// of length.
+    #[test]
+    fn the_record_is_kept_until_the_next_build() {
+        let mut p = Particles::default();
+        for v in [&mut p.position, &mut p.velocity, &mut p.angular_velocity] {
+            v.resize(3, Default::default());
+        }
+        for v in [&mut p.radius, &mut p.inv_mass, &mut p.inv_inertia] {
+            v.resize(3, 1.0);
+        }
+        p.id = vec![0, 1, 2];
+        p.material = vec![0; 3];
+        p.force.resize(3, Default::default());
+        p.torque.resize(3, Default::default());
+        let mut nb = Neighbours {
+            pairs: list(),
+            walls: WallContactList {
+                start: vec![0; 4],
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        assert!(nb.fits_checked(&p) && nb.fit_stamp.is_some());
+        // an index changed in place is not looked for again (nothing between builds does that) …
+        nb.pairs.second[2] = 7;
+        assert!(nb.fits_recorded(&p) && nb.fits_checked(&p));
+        // … until the lists are built again, which clears the record (the retired wall list
+        // put back as a build would make it anew: every length as recorded)
+        nb.retire_walls();
+        nb.walls = WallContactList {
+            start: vec![0; 4],
+            ..Default::default()
+        };
+        assert!(!nb.fits_recorded(&p) && !nb.fits_checked(&p));
+        nb.pairs.second[2] = 2;
+        assert!(nb.fits_checked(&p));
+        // a length that changed is checked in full
+        nb.pairs.second.push(1);
+        assert!(!nb.fits_checked(&p));
+        nb.pairs.second.pop();
+        p.id.push(3);
+        assert!(!nb.fits_checked(&p));
     }
 }

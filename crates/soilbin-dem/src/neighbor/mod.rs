@@ -236,6 +236,10 @@ pub struct Neighbours {
     /// The largest particle radius when `grid` was made (scratch, with it).
     #[serde(skip)]
     grid_r_max: f64,
+    /// The lengths with which the lists were last found to fit the particles, cleared by every
+    /// build (`fit.rs`; not saved: a restored state is checked in full).
+    #[serde(skip)]
+    fit_stamp: Option<fit::FitStamp>,
     /// Number of steps on which a particle had moved past skin/2 and the list was checked and
     /// found whole, so not rebuilt (not saved).
     #[serde(skip)]
@@ -324,6 +328,8 @@ impl Neighbours {
     /// Makes the current wall list the old one, as [`Neighbours::retire_lists`] does.
     fn retire_walls(&mut self) {
         use std::mem::{swap, take};
+        // the lists are about to be built: checked in full again before the stages read them
+        self.fit_stamp = None;
         swap(&mut self.walls, &mut self.old_walls);
         let (new, old) = (&mut self.walls, &mut self.old_walls);
         new.particle = take(&mut old.particle);

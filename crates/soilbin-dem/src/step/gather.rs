@@ -17,11 +17,7 @@ pub(crate) fn gather_kick(
     // what lets the loop index without bounds checks (the row totals are the pair stage's, sized
     // to n there)
     assert!(
-        p.arrays_fit()
-            && nb.pairs.columns_fit(n)
-            && nb.walls.fits(n)
-            && rolling.len() == n
-            && nb.pairs.row_total.len() == n,
+        nb.fits_recorded(p) && rolling.len() == n && nb.pairs.row_total.len() == n,
         "{LISTS_UNFIT}"
     );
     let pl = &nb.pairs;

@@ -43,7 +43,7 @@ pub(crate) fn pair_forces(
         return OverlapPeak::NONE;
     }
     // what lets the lanes index without bounds checks
-    assert!(nb.pairs.rows_fit(n) && p.arrays_fit(), "{LISTS_UNFIT}");
+    assert!(nb.fits_checked(p), "{LISTS_UNFIT}");
     let pl = &mut nb.pairs;
     pl.row_total.resize(n, RowTotal::default());
     let rows = PairRows {
