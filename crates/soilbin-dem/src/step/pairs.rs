@@ -235,8 +235,7 @@ impl PairRows<'_> {
     /// [`PairRows::block_lanes`] with AVX2 lanes, compiled for AVX2.
     ///
     /// # Safety
-    /// The CPU has AVX2, and the lists fit the particles ([`PairList::rows_fit`](crate::neighbor::PairList::rows_fit),
-    /// [`Particles::arrays_fit`]).
+    /// The CPU has AVX2, and the lists fit the particles (see [`PairRows::block_lanes`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn block_avx2(&self, r0: usize, r1: usize, b: PairBlock) -> OverlapPeak {
@@ -254,10 +253,11 @@ impl PairRows<'_> {
     /// results written back lane by lane, so each row's total is still summed in pair order. Only
     /// for laws that [`batch::supports`] (no EPSD springs).
     ///
-    /// Its loads are not bounds-checked (they were an eighth of a particle-step's instructions).
+    /// Its loads are not bounds-checked (the checks were a sixth of a particle-step's instructions).
     ///
     /// # Safety
-    /// The lists fit the particles ([`PairList::rows_fit`](crate::neighbor::PairList::rows_fit) over `p.len()` particles,
+    /// The lists fit the particles (`Neighbours::fit`: the rows' part,
+    /// [`crate::neighbor::PairList::rows_fit`], over `p.len()` particles, and
     /// [`Particles::arrays_fit`]): then every row index lies in `0..n`, every pair offset in the
     /// block's slices and every second particle in `0..n`.
     #[inline(always)]
