@@ -268,10 +268,18 @@ fn a_funnel_trial_restarted_stops_where_the_straight_one_does() {
         straight.report.wall_clock
     );
     let line = straight.report.engine_line();
-    assert!(
-        line.contains(&format!("({} full,", engine.rebuilds)),
-        "{line}"
+    // the rebuilds' counts and seconds, full, of the tool lists alone and the checks that decide them
+    let st = &engine.stages;
+    let parts = format!(
+        "({} full {:.2} s, {} of the tool lists alone {:.2} s, the checks {:.2} s)",
+        engine.rebuilds,
+        st.rebuild.as_secs_f64(),
+        engine.wall_rebuilds,
+        st.wall_rebuild.as_secs_f64(),
+        st.rebuild_check.as_secs_f64()
     );
+    assert!(line.contains(&parts), "{line}");
+    assert!(st.rebuild_check > std::time::Duration::ZERO, "{st:?}");
     let cut = straight.report.time - 0.2;
     let first = run(&write("first", &|_| {}), Some(cut));
     assert!(!first.report.at_rest && first.report.time < straight.report.time);
