@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use grid::Grid;
 pub use grid::GridOrder;
+pub(crate) use trigger::DriftView;
 pub use trigger::RebuildTrigger;
 
 mod fit;
@@ -273,6 +274,10 @@ pub struct Neighbours {
     /// Per block of [`ROW_CHUNK`] particles, the largest squared displacement at the last drift.
     #[serde(skip)]
     chunk_disp2: Vec<f64>,
+    /// Per block of [`ROW_CHUNK`] particles, its movers at the last drift in index order (under
+    /// [`RebuildTrigger::CheckedMovers`]; scratch, reused).
+    #[serde(skip)]
+    chunk_movers: Vec<Vec<u32>>,
     /// Whether the pair list holds EPSD rolling springs (set from the model, never saved).
     #[serde(skip)]
     rolling_springs: bool,
@@ -544,6 +549,8 @@ impl Neighbours {
             + held(&self.next_movers)
             + held(&self.next_expiry)
             + held(&self.chunk_disp2)
+            + self.chunk_movers.iter().map(held).sum::<usize>()
+            + held(&self.chunk_movers)
             + held(&self.perm)
             + held(&self.cell_of)
             + held(&self.cell_start)

@@ -57,6 +57,18 @@ fn mover_cap(n: usize) -> usize {
 /// each task writes its own movers' slacks).
 const MOVER_CHUNK: usize = 64;
 
+/// What the drift reads and fills of the lists ([`Neighbours::drift_view`]).
+pub(crate) struct DriftView<'a> {
+    /// The positions at the last rebuild.
+    pub x_ref: &'a [DVec3],
+    /// Per block of [`ROW_CHUNK`](super::ROW_CHUNK) particles: its largest squared displacement.
+    pub chunk_disp2: &'a mut [f64],
+    /// Per block: its particles displaced by more than √`mover2`, in index order.
+    pub chunk_movers: &'a mut [Vec<u32>],
+    /// The squared displacement past which a particle is a mover (∞: none collected).
+    pub mover2: f64,
+}
+
 /// One check's view: the particles, the last rebuild's grid and the movers by their current cell.
 struct Check<'a> {
     p: &'a Particles,
@@ -88,9 +100,20 @@ impl Check<'_> {
             for y in y0..=y1 {
                 // a row of up to three cells, contiguous in the linear index
                 let (lo, hi) = (grid.linear([x0, y, z]), grid.linear([x1, y, z]) + 1);
-                // every particle whose reference lies in them (the resting ones among them)
-                for j in self.cell_start[lo]..self.cell_start[hi] {
-                    if !self.nearest_is_listed(m, j as usize, &mut slack) {
+                // every particle whose reference lies in them (the resting ones among them), in
+                // a tight scan of their contiguous positions and radii: nearly all are farther
+                // than reach + slack (164 looked at a search in the duckbill run, 4.6 % nearer);
+                // the others are tested as before, so the pass lets through a little more than
+                // they need (the slack at the row's start, a margin for the sums' rounding)
+                let (a, b) = (self.cell_start[lo] as usize, self.cell_start[hi] as usize);
+                let (xs, rs) = (&p.position[a..b], &p.radius[a..b]);
+                let far = p.radius[m] + self.gap + slack;
+                for (k, (&xj, &rj)) in xs.iter().zip(rs).enumerate() {
+                    let near = (far + rj) * (1.0 + 1e-9);
+                    if (xj - xm).length_squared() >= near * near {
+                        continue;
+                    }
+                    if !self.nearest_is_listed(m, a + k, &mut slack) {
                         return f64::NEG_INFINITY;
                     }
                 }
@@ -135,14 +158,27 @@ impl Check<'_> {
 }
 
 impl Neighbours {
-    /// The drift's view: the reference positions and a slot a block of
-    /// [`ROW_CHUNK`](super::ROW_CHUNK) particles for its largest squared displacement.
-    pub(crate) fn drift_view(&mut self, n: usize) -> (&[DVec3], &mut [f64]) {
+    /// The drift's view of the lists: the reference positions, and for each block of
+    /// [`ROW_CHUNK`](super::ROW_CHUNK) particles a slot for its largest squared displacement and a
+    /// list for its movers, the particles farther than skin/2 from their reference (collected only
+    /// under [`RebuildTrigger::CheckedMovers`], where [`Neighbours::pairs_still_hold`] reads them).
+    pub(crate) fn drift_view(&mut self, n: usize) -> DriftView<'_> {
         let chunks = n.div_ceil(super::ROW_CHUNK);
         if self.chunk_disp2.len() != chunks {
             super::refill(&mut self.chunk_disp2, chunks, 0.0);
         }
-        (&self.x_ref, &mut self.chunk_disp2)
+        // kept, not refilled: each block's list keeps the room it has grown
+        self.chunk_movers.resize_with(chunks, Vec::new);
+        let mover2 = match self.trigger {
+            RebuildTrigger::CheckedMovers => self.trigger_squared(),
+            RebuildTrigger::HalfSkin => f64::INFINITY,
+        };
+        DriftView {
+            x_ref: &self.x_ref,
+            chunk_disp2: &mut self.chunk_disp2,
+            chunk_movers: &mut self.chunk_movers,
+            mover2,
+        }
     }
 
     /// Under [`RebuildTrigger::CheckedMovers`], after the drift's longest step `step`: whether the
@@ -178,26 +214,18 @@ impl Neighbours {
             self.mover_expiry.clear();
             return true;
         }
-        // this step's movers, in index order, each with the record of its last search (merged
-        // from the last step's movers, which are in index order too)
+        // this step's movers (the drift's, block by block: in index order), each with the record
+        // of its last search (merged from the last step's movers, which are in index order too)
         let cap = mover_cap(n);
+        if self.chunk_movers.iter().map(Vec::len).sum::<usize>() > cap {
+            return false;
+        }
         self.next_movers.clear();
         self.next_expiry.clear();
         self.expired.clear();
         let mut q = 0;
-        for (ch, &worst) in self.chunk_disp2.iter().enumerate() {
-            if worst <= limit2 {
-                continue;
-            }
-            let r0 = ch * super::ROW_CHUNK;
-            for i in r0..(r0 + super::ROW_CHUNK).min(n) {
-                if (p.position[i] - self.x_ref[i]).length_squared() <= limit2 {
-                    continue;
-                }
-                if self.next_movers.len() == cap {
-                    return false;
-                }
-                let i = i as u32;
+        for block in &self.chunk_movers {
+            for &i in block {
                 while q < self.movers.len() && self.movers[q] < i {
                     q += 1;
                 }

@@ -386,14 +386,8 @@ impl Simulation {
             self.rebuild_neighbours();
         }
         let t0 = Instant::now();
-        let (x_ref, chunk_disp2) = self.nb.drift_view(self.particles.len());
-        let drift = step::kick_drift(
-            &mut self.particles,
-            x_ref,
-            chunk_disp2,
-            dt,
-            self.model.overlap_bound,
-        );
+        let view = self.nb.drift_view(self.particles.len());
+        let drift = step::kick_drift(&mut self.particles, view, dt, self.model.overlap_bound);
         let disp2 = drift.disp2;
         let t1 = Instant::now();
         self.times.kick_drift += t1 - t0;

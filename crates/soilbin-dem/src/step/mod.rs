@@ -18,7 +18,9 @@ pub(crate) use walls::{wall_forces, wall_wrenches};
 use crate::contact::rolling::{standard_torque, standard_torque_unlimited};
 use crate::contact::PairTable;
 use crate::contact::{evaluate, ContactHistory, ContactInput, ContactLaw};
-use crate::neighbor::{Neighbours, PairHistory, PairOutput, RowTotal, WallOutput, ROW_CHUNK};
+use crate::neighbor::{
+    DriftView, Neighbours, PairHistory, PairOutput, RowTotal, WallOutput, ROW_CHUNK,
+};
 use crate::particles::Particles;
 use crate::wall::{SurfacePoint, Wall, Wrench};
 use glam::DVec3;
@@ -95,15 +97,17 @@ pub(crate) struct Drift {
 /// step cannot be resolved by contact (its overlap could pass the bound within the step): the energy
 /// is blowing up, and it is reported.
 ///
-/// `chunk_disp2` receives each block of [`ROW_CHUNK`] particles' largest squared displacement since
-/// the last rebuild (one slot a block), where the rebuild rule looks for the particles that moved.
-pub(crate) fn kick_drift(
-    p: &mut Particles,
-    x_ref: &[DVec3],
-    chunk_disp2: &mut [f64],
-    dt: f64,
-    overlap_bound: f64,
-) -> Drift {
+/// `view.chunk_disp2` receives each block of [`ROW_CHUNK`] particles' largest squared
+/// displacement since the last rebuild (one slot a block) and `view.chunk_movers` the block's
+/// particles displaced farther than √`view.mover2`, where the rebuild rule looks for the particles
+/// that moved.
+pub(crate) fn kick_drift(p: &mut Particles, view: DriftView, dt: f64, overlap_bound: f64) -> Drift {
+    let DriftView {
+        x_ref,
+        chunk_disp2,
+        chunk_movers,
+        mover2,
+    } = view;
     let half = 0.5 * dt;
     let Particles {
         position,
@@ -121,12 +125,14 @@ pub(crate) fn kick_drift(
         .zip(velocity.par_chunks_mut(ROW_CHUNK))
         .zip(angular_velocity.par_chunks_mut(ROW_CHUNK))
         .zip(chunk_disp2.par_iter_mut())
+        .zip(chunk_movers.par_iter_mut())
         .enumerate()
-        .map(|(ch, (((x, v), w), slot))| {
+        .map(|(ch, ((((x, v), w), slot), movers))| {
             let base = ch * ROW_CHUNK;
             let mut worst: f64 = 0.0;
             let mut longest: f64 = 0.0;
             let mut runaway = None;
+            movers.clear();
             for k in 0..x.len() {
                 let i = base + k;
                 v[k] += half * inv_mass[i] * force[i];
@@ -141,6 +147,9 @@ pub(crate) fn kick_drift(
                 longest = longest.max(s2);
                 let d2 = (x[k] - x_ref[i]).length_squared();
                 worst = if d2.is_nan() { f64::NAN } else { worst.max(d2) };
+                if d2 > mover2 {
+                    movers.push(i as u32);
+                }
             }
             *slot = worst;
             (worst, longest, runaway)
