@@ -95,7 +95,9 @@ impl Grid {
 }
 
 /// The 13 forward neighbour offsets of the half stencil, in grid axes (the cells after the own cell
-/// in linear order).
+/// in linear order): the order in which the pair search visits them (`pairs.rs` scans them as runs
+/// of consecutive cells, and its test holds it to this order).
+#[cfg(test)]
 pub(crate) const HALF_STENCIL: [[i64; 3]; 13] = [
     [1, 0, 0],
     [-1, 1, 0],

@@ -1,7 +1,7 @@
 //! The particle–particle list: candidates from the half stencil, the second-particle index, and the
 //! history carried from the old list.
 
-use super::grid::{Grid, HALF_STENCIL};
+use super::grid::Grid;
 use super::{refill, Neighbours, PairHistory, PairList, PairOutput, ROW_CHUNK};
 use crate::particles::Particles;
 use glam::DVec3;
@@ -19,41 +19,47 @@ struct Stencil<'a> {
 
 impl Stencil<'_> {
     /// Calls `f(j)` for every candidate j > i within reach of particle i: the rest of i's own cell,
-    /// then the 13 forward cells of the half stencil.
+    /// then the 13 forward cells of the half stencil (`grid::HALF_STENCIL`, in its order). A cell's
+    /// neighbours along the grid's fastest axis are next to it in the particle order, so the cells
+    /// are scanned as five runs of consecutive particles: i's own cell with the next one along x,
+    /// then the rows of up to three cells at (y + 1, z), (y − 1, z + 1), (y, z + 1) and
+    /// (y + 1, z + 1), each scanned over its particles' positions and radii alone.
     #[inline]
     fn visit(&self, i: usize, mut f: impl FnMut(u32)) {
         let (p, grid) = (self.p, &self.grid);
         let xi = p.position[i];
         let ri = p.radius[i];
+        let sg = self.skin_gap;
         let c = self.cell_of[i] as usize;
-        let cx = c % grid.dims[0];
-        let cy = (c / grid.dims[0]) % grid.dims[1];
-        let cz = c / (grid.dims[0] * grid.dims[1]);
+        let [nx, ny, nz] = grid.dims;
+        let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
         let mut scan = |lo: usize, hi: usize| {
-            for j in lo..hi {
-                let reach = ri + p.radius[j] + self.skin_gap;
-                if (p.position[j] - xi).length_squared() < reach * reach {
-                    f(j as u32);
+            let (xs, rs) = (&p.position[lo..hi], &p.radius[lo..hi]);
+            for (k, (&xj, &rj)) in xs.iter().zip(rs).enumerate() {
+                let reach = ri + rj + sg;
+                if (xj - xi).length_squared() < reach * reach {
+                    f((lo + k) as u32);
                 }
             }
         };
-        scan(i + 1, self.cell_start[c + 1] as usize);
-        for o in HALF_STENCIL {
-            let (x, y, z) = (cx as i64 + o[0], cy as i64 + o[1], cz as i64 + o[2]);
-            if x < 0
-                || y < 0
-                || z < 0
-                || x >= grid.dims[0] as i64
-                || y >= grid.dims[1] as i64
-                || z >= grid.dims[2] as i64
-            {
-                continue;
-            }
-            let cc = grid.linear([x as usize, y as usize, z as usize]);
+        let start = |cell: usize| self.cell_start[cell] as usize;
+        // the rest of i's cell and the cell after it along x ([1, 0, 0])
+        scan(i + 1, start(if cx + 1 < nx { c + 2 } else { c + 1 }));
+        // a row of cells x − 1 ..= x + 1 (those inside the grid) at (y, z)
+        let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
+        let mut row = |y: usize, z: usize| {
             scan(
-                self.cell_start[cc] as usize,
-                self.cell_start[cc + 1] as usize,
-            );
+                start(grid.linear([x0, y, z])),
+                start(grid.linear([x1, y, z]) + 1),
+            )
+        };
+        if cy + 1 < ny {
+            row(cy + 1, cz);
+        }
+        if cz + 1 < nz {
+            for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                row(y, cz + 1);
+            }
         }
     }
 }
@@ -192,4 +198,93 @@ fn carried(old: &PairList, oi: u32, oj: u32) -> Option<(PairHistory, DVec3)> {
         spring = -spring;
     }
     Some((hist, spring))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbor::grid::HALF_STENCIL;
+
+    /// The stencil's candidates of particle i cell by cell in [`HALF_STENCIL`]'s order, as the
+    /// search made them before it scanned runs of cells: the order the runs must keep.
+    fn cell_by_cell(s: &Stencil, i: usize) -> Vec<u32> {
+        let (p, g) = (s.p, &s.grid);
+        let c = s.cell_of[i] as usize;
+        let [nx, ny, nz] = g.dims.map(|d| d as i64);
+        let (cx, cy, cz) = (c as i64 % nx, (c as i64 / nx) % ny, c as i64 / (nx * ny));
+        let mut out = Vec::new();
+        let mut scan = |lo: usize, hi: usize| {
+            for j in lo..hi {
+                let reach = p.radius[i] + p.radius[j] + s.skin_gap;
+                if (p.position[j] - p.position[i]).length_squared() < reach * reach {
+                    out.push(j as u32);
+                }
+            }
+        };
+        scan(i + 1, s.cell_start[c + 1] as usize);
+        for [dx, dy, dz] in HALF_STENCIL {
+            let (x, y, z) = (cx + dx, cy + dy, cz + dz);
+            if x < 0 || y < 0 || z < 0 || x >= nx || y >= ny || z >= nz {
+                continue;
+            }
+            let cc = g.linear([x as usize, y as usize, z as usize]);
+            scan(s.cell_start[cc] as usize, s.cell_start[cc + 1] as usize);
+        }
+        out
+    }
+
+    #[test]
+    fn the_runs_of_cells_find_the_candidates_in_the_stencils_order() {
+        // 600 spheres of 1–1.5 mm strewn through a 30 × 20 × 12 mm box (a fixed pseudo-random
+        // sequence), dense enough that most cells hold several and every edge of the grid is met
+        let n = 600;
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut p = Particles::default();
+        for k in 0..n {
+            let x = DVec3::new(0.030 * next(), 0.020 * next(), 0.012 * next());
+            p.position.push(x);
+            p.radius.push(0.001 + 0.0005 * next());
+            p.id.push(k as u32);
+        }
+        for v in [
+            &mut p.velocity,
+            &mut p.angular_velocity,
+            &mut p.force,
+            &mut p.torque,
+        ] {
+            v.resize(n, DVec3::ZERO);
+        }
+        for v in [&mut p.inv_mass, &mut p.inv_inertia] {
+            v.resize(n, 1.0);
+        }
+        p.material = vec![0; n];
+        let mut nb = Neighbours::new(0.0006, 0.0001, 0.0001);
+        nb.rebuild(&mut p, &[]);
+        let grid = nb.grid.expect("a rebuild keeps its grid");
+        let s = Stencil {
+            p: &p,
+            grid,
+            cell_start: &nb.cell_start,
+            cell_of: &nb.cell_of,
+            skin_gap: nb.gap_pair + nb.skin,
+        };
+        assert!(grid.dims.iter().all(|&d| d >= 3), "{:?}", grid.dims);
+        let mut pairs = 0;
+        for i in 0..n {
+            let mut runs = Vec::new();
+            s.visit(i, |j| runs.push(j));
+            assert_eq!(runs, cell_by_cell(&s, i), "particle {i}");
+            let row = &nb.pairs.second[nb.pairs.row_start[i] as usize..][..runs.len()];
+            assert_eq!(row, &runs[..], "particle {i}'s row");
+            pairs += runs.len();
+        }
+        assert_eq!(pairs, nb.pairs.len());
+        assert!(pairs > 2 * n, "{pairs} pairs: too sparse a test");
+    }
 }
