@@ -103,6 +103,13 @@ impl BoxInner {
 
 impl WallShape for BoxInner {
     fn candidates(&self, centre: DVec3, reach: f64, out: &mut Vec<u32>) {
+        // a centre inside the box and at least `reach` from each face's plane is at least that far
+        // from each face (the face test below measures the plane distance for a centre inside its
+        // rectangle): none is a candidate, the case of nearly every sphere in a bin
+        if (centre - self.min).min_element() >= reach && (self.max - centre).min_element() >= reach
+        {
+            return;
+        }
         for k in 0..6u32 {
             if self.open[k as usize] {
                 continue;
@@ -177,5 +184,29 @@ mod tests {
         out.clear();
         b.candidates(DVec3::new(0.5, 0.5, 0.999), 0.01, &mut out);
         assert!(out.is_empty());
+    }
+
+    /// The candidates are the faces nearer than the reach, inside the box, at its walls' planes
+    /// (where the cull of the spheres deep inside ends) and outside it.
+    #[test]
+    fn the_candidates_are_the_faces_within_reach() {
+        let b = BoxInner::bin(DVec3::ZERO, DVec3::new(0.020, 0.015, 0.012));
+        let reach = 0.004;
+        let mut out = vec![];
+        for ix in -6..=26 {
+            for iy in -6..=21 {
+                for iz in -6..=18 {
+                    // a 1 mm lattice, some of its points exactly `reach` from a plane
+                    let c = DVec3::new(ix as f64, iy as f64, iz as f64) * 0.001;
+                    out.clear();
+                    b.candidates(c, reach, &mut out);
+                    let near: Vec<u32> = (0..6)
+                        .filter(|&k| !b.open[k as usize])
+                        .filter(|&k| b.closest(k, c).is_some_and(|sp| sp.distance < reach))
+                        .collect();
+                    assert_eq!(out, near, "centre {c}");
+                }
+            }
+        }
     }
 }
