@@ -133,19 +133,29 @@ pub(crate) fn kick_drift(p: &mut Particles, view: DriftView, dt: f64, overlap_bo
             let mut longest: f64 = 0.0;
             let mut runaway = None;
             movers.clear();
-            for k in 0..x.len() {
+            // the block's part of every array, each as long as the block (so indexed unchecked)
+            let len = x.len();
+            let span = base..base + len;
+            let (v, w) = (&mut v[..len], &mut w[..len]);
+            let (inv_m, inv_i, r) = (
+                &inv_mass[span.clone()],
+                &inv_inertia[span.clone()],
+                &radius[span.clone()],
+            );
+            let (f, t, x_ref) = (&force[span.clone()], &torque[span.clone()], &x_ref[span]);
+            for k in 0..len {
                 let i = base + k;
-                v[k] += half * inv_mass[i] * force[i];
-                w[k] += half * inv_inertia[i] * torque[i];
+                v[k] += half * inv_m[k] * f[k];
+                w[k] += half * inv_i[k] * t[k];
                 let step = dt * v[k];
                 x[k] += step;
-                let reach = overlap_bound * radius[i];
+                let reach = overlap_bound * r[k];
                 let s2 = step.length_squared();
                 if runaway.is_none() && s2 > reach * reach {
                     runaway = Some(i);
                 }
                 longest = longest.max(s2);
-                let d2 = (x[k] - x_ref[i]).length_squared();
+                let d2 = (x[k] - x_ref[k]).length_squared();
                 worst = if d2.is_nan() { f64::NAN } else { worst.max(d2) };
                 if d2 > mover2 {
                     movers.push(i as u32);
