@@ -235,16 +235,11 @@ mod tests {
 
     #[test]
     fn the_runs_of_cells_find_the_candidates_in_the_stencils_order() {
-        // 600 spheres of 1–1.5 mm strewn through a 30 × 20 × 12 mm box (a fixed pseudo-random
-        // sequence), dense enough that most cells hold several and every edge of the grid is met
+        // 600 spheres of 1–1.5 mm strewn through a 30 × 20 × 12 mm box (the factories' seeded
+        // generator), dense enough that most cells hold several and every edge of the grid is met
         let n = 600;
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::factory::Rng::new(2026);
+        let mut next = move || rng.uniform();
         let mut p = Particles::default();
         for k in 0..n {
             let x = DVec3::new(0.030 * next(), 0.020 * next(), 0.012 * next());
